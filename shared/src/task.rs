@@ -1,0 +1,181 @@
+//! Task parameters τ and the task space a skill declares.
+//!
+//! A skill (one family of tasks on one robot, e.g. "arm2 tracks shape s with a
+//! load of m kg") declares the name, unit and bounds of each component of τ.
+//! The skill memory scales τ linearly into [−1, 1] with those bounds before
+//! its random projection (paper eq. 4; DESIGN.md §3):
+//! `τ̂ᵢ = 2 (τᵢ − lowᵢ) / (highᵢ − lowᵢ) − 1`.
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// One component of a task space, e.g. `load_kg ∈ [0, 2]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TaskAxis {
+    /// Name with its unit, e.g. `"load_kg"`.
+    pub name: String,
+    /// Lowest allowed value.
+    pub low: f64,
+    /// Highest allowed value (`> low`).
+    pub high: f64,
+}
+
+/// The declared bounds of τ for one skill.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TaskSpace {
+    axes: Vec<TaskAxis>,
+}
+
+/// Task parameters τ: one value per axis of the skill's [`TaskSpace`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Task(pub Vec<f64>);
+
+/// Why a task or a task space was rejected.
+#[derive(Debug, Error, PartialEq)]
+pub enum TaskError {
+    /// τ has the wrong number of components.
+    #[error("task has {got} components, the skill's task space has {want}")]
+    Dimension {
+        /// Components given.
+        got: usize,
+        /// Components declared.
+        want: usize,
+    },
+    /// A component is outside its declared bounds (or not finite).
+    #[error("task component `{name}` = {value} is outside [{low}, {high}]")]
+    OutOfBounds {
+        /// Axis name.
+        name: String,
+        /// Value given.
+        value: f64,
+        /// Lower bound.
+        low: f64,
+        /// Upper bound.
+        high: f64,
+    },
+    /// An axis was declared with `high <= low` or non-finite bounds.
+    #[error("task axis `{name}` has invalid bounds [{low}, {high}]")]
+    BadAxis {
+        /// Axis name.
+        name: String,
+        /// Lower bound.
+        low: f64,
+        /// Upper bound.
+        high: f64,
+    },
+}
+
+impl TaskSpace {
+    /// A task space from its axes; rejects empty or inverted bounds.
+    pub fn new(axes: Vec<TaskAxis>) -> Result<Self, TaskError> {
+        for a in &axes {
+            // Written so that NaN bounds fail too.
+            if !(a.low.is_finite() && a.high.is_finite() && a.high > a.low) {
+                return Err(TaskError::BadAxis {
+                    name: a.name.clone(),
+                    low: a.low,
+                    high: a.high,
+                });
+            }
+        }
+        Ok(Self { axes })
+    }
+
+    /// The axes.
+    #[must_use]
+    pub fn axes(&self) -> &[TaskAxis] {
+        &self.axes
+    }
+
+    /// Number of components of τ.
+    #[must_use]
+    pub fn dim(&self) -> usize {
+        self.axes.len()
+    }
+
+    /// Checks that `task` lies in this space.
+    pub fn validate(&self, task: &Task) -> Result<(), TaskError> {
+        if task.0.len() != self.axes.len() {
+            return Err(TaskError::Dimension {
+                got: task.0.len(),
+                want: self.axes.len(),
+            });
+        }
+        for (a, &v) in self.axes.iter().zip(&task.0) {
+            if !(v >= a.low && v <= a.high) {
+                return Err(TaskError::OutOfBounds {
+                    name: a.name.clone(),
+                    value: v,
+                    low: a.low,
+                    high: a.high,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// τ scaled into [−1, 1]ᴹ by the declared bounds (validated first).
+    pub fn scale(&self, task: &Task) -> Result<Vec<f64>, TaskError> {
+        self.validate(task)?;
+        Ok(self
+            .axes
+            .iter()
+            .zip(&task.0)
+            .map(|(a, &v)| 2.0 * (v - a.low) / (a.high - a.low) - 1.0)
+            .collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn space() -> TaskSpace {
+        TaskSpace::new(vec![
+            TaskAxis {
+                name: "shape".into(),
+                low: 0.0,
+                high: 1.0,
+            },
+            TaskAxis {
+                name: "load_kg".into(),
+                low: 0.0,
+                high: 2.0,
+            },
+        ])
+        .expect("valid axes")
+    }
+
+    #[test]
+    fn scales_bounds_to_unit_box() {
+        let s = space();
+        assert_eq!(
+            s.scale(&Task(vec![0.0, 2.0])).expect("in bounds"),
+            vec![-1.0, 1.0]
+        );
+        assert_eq!(
+            s.scale(&Task(vec![0.5, 1.0])).expect("in bounds"),
+            vec![0.0, 0.0]
+        );
+    }
+
+    #[test]
+    fn rejects_out_of_bounds_nan_and_bad_axes() {
+        let s = space();
+        assert!(matches!(
+            s.validate(&Task(vec![0.5, 2.5])),
+            Err(TaskError::OutOfBounds { .. })
+        ));
+        assert!(s.validate(&Task(vec![f64::NAN, 1.0])).is_err());
+        assert!(matches!(
+            s.validate(&Task(vec![0.5])),
+            Err(TaskError::Dimension { got: 1, want: 2 })
+        ));
+        assert!(TaskSpace::new(vec![TaskAxis {
+            name: "x".into(),
+            low: 1.0,
+            high: f64::NAN
+        }])
+        .is_err());
+    }
+}
