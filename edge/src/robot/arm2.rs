@@ -13,6 +13,7 @@
 //!   held per control period.
 
 use serde::{Deserialize, Serialize};
+use skillmem_shared::dmp::DmpConfigError;
 use skillmem_shared::rollout::RolloutRecord;
 use skillmem_shared::signal::Signal;
 use skillmem_shared::task::{Task, TaskAxis, TaskError, TaskSpace};
@@ -62,6 +63,9 @@ pub enum Arm2Error {
     /// Reference and feed-forward do not fit together.
     #[error(transparent)]
     Rollout(#[from] RolloutError),
+    /// θ cannot be decoded at this control period.
+    #[error(transparent)]
+    Dmp(#[from] DmpConfigError),
 }
 
 /// The compliant 2-DOF arm with its controller and task family.

@@ -31,12 +31,14 @@
 //! [`DmpConfig::validate`]).
 
 mod basis;
+mod cache;
 mod config;
 mod integrate;
 mod map;
 mod theta;
 
 pub use basis::Basis;
+pub use cache::MapCache;
 pub use config::{DmpConfig, DmpConfigError};
 pub use integrate::integrate;
 pub use map::DmpMap;

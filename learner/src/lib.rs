@@ -1,0 +1,19 @@
+//! skillmem's learner: ILC, delay estimation, the skill memory, bootstrapping.
+//!
+//! * [`filter`], [`delay`], [`ilc`], [`stop`], [`optimize`] — PD-type ILC with
+//!   delay estimation and DMP re-encoding on one task (paper eq. 3);
+//! * [`oselm`], [`skill_memory`] — the OS-ELM skill memory PS(τ) (paper eq. 4);
+//! * [`skill`] — one skill's bootstrapping loop (paper Fig. 3);
+//! * [`runner`] — the one capability the learner needs of a robot;
+//! * [`experiment`] — the paper's experiments, in process.
+
+pub mod delay;
+pub mod experiment;
+pub mod filter;
+pub mod ilc;
+pub mod optimize;
+pub mod oselm;
+pub mod runner;
+pub mod skill;
+pub mod skill_memory;
+pub mod stop;

@@ -1,0 +1,152 @@
+//! The ILC loop on one task (paper Fig. 3, loop 2).
+//!
+//! ```text
+//! θ₀ = PS(τ); run θ₀                                   rollout 1
+//! repeat: θ_{j+1} = ILC(record_j, d)  (eq. 3 + re-encode); run θ_{j+1}
+//! until the stop rule fires; return the best θ (lowest MSE) and its record.
+//! ```
+//!
+//! * **Delay d** ([`crate::delay`]): the first update uses the skill's prior
+//!   (median input → output delay of earlier tasks) or, for a skill's very
+//!   first task, the paper's tracking-lag estimate on rollout 1. Between
+//!   rollouts 1 and 2 the input → output delay of this task is measured and
+//!   used for every later update of the task. It is never re-estimated from
+//!   the tracking error, which collapses as the tracking improves.
+//! * **Divergence guard.** If a rollout's MSE exceeds twice the best, the
+//!   gains are halved and the next update starts from the best record.
+//! * Updates otherwise start from the latest record (plain ILC iteration).
+
+use serde::{Deserialize, Serialize};
+use skillmem_shared::dmp::{DmpConfigError, MapCache, Theta};
+use skillmem_shared::rollout::RolloutRecord;
+use skillmem_shared::task::Task;
+use thiserror::Error;
+
+use crate::delay::{estimate_delay, io_delay, DelayEstimate, DelaySource};
+use crate::ilc::{IlcGains, IlcStep};
+use crate::runner::{RolloutRunner, RunnerError};
+use crate::stop::{StopReason, StopRule, StopTracker};
+
+/// ILC settings of a skill.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IlcConfig {
+    /// Learning gains per DOF.
+    pub gains: IlcGains,
+    /// Gaussian error-filter window in control steps.
+    pub window: usize,
+    /// Largest delay the estimators consider, s.
+    pub max_delay_s: f64,
+    /// Stop rule.
+    pub stop: StopRule,
+}
+
+/// Why an ILC run failed.
+#[derive(Debug, Error)]
+pub enum IlcError {
+    /// The robot side could not run a rollout.
+    #[error(transparent)]
+    Runner(#[from] RunnerError),
+    /// The DMP configuration does not fit the rollout's period.
+    #[error(transparent)]
+    Dmp(#[from] DmpConfigError),
+}
+
+/// What one ILC run on one task produced.
+#[derive(Clone, Debug)]
+pub struct IlcOutcome {
+    /// θ of the best rollout.
+    pub best_theta: Theta,
+    /// The best rollout.
+    pub best_record: RolloutRecord,
+    /// MSE of every rollout, in order (the first is θ₀ = PS(τ)).
+    pub mse: Vec<f64>,
+    /// Why it stopped.
+    pub reason: StopReason,
+    /// The delay used from the second update on (the task's own measurement
+    /// when one could be made).
+    pub delay: DelayEstimate,
+    /// How often the divergence guard halved the gains.
+    pub gain_halvings: u32,
+}
+
+impl IlcOutcome {
+    /// Rollouts executed, the first included.
+    #[must_use]
+    pub fn rollouts(&self) -> usize {
+        self.mse.len()
+    }
+
+    /// Best MSE.
+    #[must_use]
+    pub fn best_mse(&self) -> f64 {
+        self.best_record.mse()
+    }
+}
+
+/// Runs ILC on `task` from `theta0` until the stop rule fires.
+///
+/// `maps` holds the DMP maps used to re-encode updates; `prior` is the
+/// skill's delay from earlier tasks, if any.
+pub fn optimize<R: RolloutRunner + ?Sized>(
+    runner: &mut R,
+    task: &Task,
+    theta0: Theta,
+    config: &IlcConfig,
+    maps: &mut MapCache,
+    prior: Option<DelayEstimate>,
+) -> Result<IlcOutcome, IlcError> {
+    let first = runner.rollout(task, &theta0)?;
+    let period = first.q.period_s();
+    // The rollout's length and period select the DMP map (built on first use).
+    let map = maps.get(first.q.len(), period)?;
+    let max_shift = (config.max_delay_s / period.max(f64::MIN_POSITIVE)).round() as usize;
+    let mut delay = prior.unwrap_or_else(|| {
+        DelayEstimate::new(
+            estimate_delay(&first.q_ref, &first.q, max_shift),
+            period,
+            DelaySource::TrackingLag,
+        )
+    });
+    let mut tracker = StopTracker::new(config.stop);
+    let mut mse = vec![first.mse()];
+    tracker.observe(mse[0]);
+    let mut step = IlcStep::new(config.window);
+    let mut best = (theta0, first);
+    // The record the next update starts from, when it is not the best one.
+    let mut latest: Option<RolloutRecord> = None;
+    let mut scale = 1.0;
+    let mut gain_halvings = 0;
+    while tracker.verdict().is_none() {
+        let from = latest.as_ref().unwrap_or(&best.1);
+        let theta = step.update(from, delay.steps, &config.gains, scale, map);
+        let record = runner.rollout(task, &theta)?;
+        if mse.len() == 1 {
+            if let Some(d) = io_delay(from, &record, max_shift) {
+                delay = DelayEstimate::new(d, period, DelaySource::InputOutput);
+            }
+        }
+        let m = record.mse();
+        mse.push(m);
+        let best_before = tracker.best();
+        if tracker.observe(m) {
+            best = (theta, record);
+            latest = None;
+        } else if m > 2.0 * best_before {
+            scale *= 0.5;
+            gain_halvings += 1;
+            latest = None;
+        } else {
+            latest = Some(record);
+        }
+    }
+    let reason = tracker.verdict().unwrap_or(StopReason::Cap);
+    Ok(IlcOutcome {
+        best_theta: best.0,
+        best_record: best.1,
+        mse,
+        reason,
+        delay,
+        gain_halvings,
+    })
+}

@@ -1,0 +1,168 @@
+//! A skill on the learner side: its settings, its memory, its delay.
+//!
+//! A skill is one family of tasks on one kind of robot (e.g. arm2 tracking
+//! shape s with load m). The learner keeps, per skill, the skill memory
+//! PS(τ), the input → output delays measured on its tasks, and the
+//! DMP maps to encode ILC updates. [`Skill::train`] is one pass of the
+//! bootstrapping loop (paper Fig. 3): θ₀ = PS(τ) → ILC until the stop rule →
+//! consolidate (τ, θ*). [`Skill::evaluate`] runs tasks with θ = PS(τ) and no ILC.
+
+use serde::{Deserialize, Serialize};
+use skillmem_shared::dmp::{DmpConfig, MapCache};
+use skillmem_shared::task::{Task, TaskSpace};
+use thiserror::Error;
+
+use crate::delay::{DelayEstimate, DelayHistory};
+use crate::optimize::{optimize, IlcConfig, IlcError, IlcOutcome};
+use crate::runner::{RolloutRunner, RunnerError};
+use crate::skill_memory::{MemoryConfig, MemoryError, SkillMemory};
+use crate::stop::StopReason;
+
+/// Everything the learner needs to know of a skill.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SkillSpec {
+    /// Skill name, e.g. `"arm2"`.
+    pub name: String,
+    /// Controlled DOF.
+    pub dof: usize,
+    /// Task space τ.
+    pub space: TaskSpace,
+    /// DMP of the feed-forward signal.
+    pub dmp: DmpConfig,
+    /// ILC settings.
+    pub ilc: IlcConfig,
+    /// Skill memory settings.
+    pub memory: MemoryConfig,
+}
+
+/// Why a skill operation failed.
+#[derive(Debug, Error)]
+pub enum SkillError {
+    /// The robot side could not run a rollout.
+    #[error(transparent)]
+    Runner(#[from] RunnerError),
+    /// The memory refused τ or θ.
+    #[error(transparent)]
+    Memory(#[from] MemoryError),
+    /// ILC failed.
+    #[error(transparent)]
+    Ilc(#[from] IlcError),
+}
+
+/// The result of training one task.
+#[derive(Clone, Debug)]
+pub struct TaskReport {
+    /// The task.
+    pub task: Task,
+    /// Rollouts the ILC needed, the first (θ₀ = PS(τ)) included.
+    pub rollouts: usize,
+    /// MSE of the first rollout.
+    pub first_mse: f64,
+    /// MSE of the best rollout, whose θ was consolidated.
+    pub best_mse: f64,
+    /// Why the ILC stopped.
+    pub reason: StopReason,
+    /// Delay used for this task.
+    pub delay: DelayEstimate,
+    /// Memory version after consolidation.
+    pub version: u64,
+}
+
+/// A skill being learnt.
+#[derive(Clone, Debug)]
+pub struct Skill {
+    spec: SkillSpec,
+    memory: SkillMemory,
+    delays: DelayHistory,
+    maps: MapCache,
+}
+
+impl Skill {
+    /// A skill with an untrained memory.
+    pub fn new(spec: SkillSpec) -> Result<Self, SkillError> {
+        let memory = SkillMemory::new(
+            spec.memory,
+            spec.space.clone(),
+            spec.dof,
+            spec.dmp.params_per_dof(),
+        )?;
+        Ok(Self {
+            maps: MapCache::new(spec.dmp.clone()),
+            memory,
+            delays: DelayHistory::default(),
+            spec,
+        })
+    }
+
+    /// The settings.
+    #[must_use]
+    pub fn spec(&self) -> &SkillSpec {
+        &self.spec
+    }
+
+    /// The skill memory.
+    #[must_use]
+    pub fn memory(&self) -> &SkillMemory {
+        &self.memory
+    }
+
+    /// The skill's delay prior (median input → output delay of its tasks).
+    #[must_use]
+    pub fn delay(&self) -> Option<DelayEstimate> {
+        self.delays.prior()
+    }
+
+    /// Runs ILC on `task` from θ₀ = PS(τ) without consolidating.
+    pub fn optimize<R: RolloutRunner + ?Sized>(
+        &mut self,
+        runner: &mut R,
+        task: &Task,
+    ) -> Result<IlcOutcome, SkillError> {
+        let theta0 = self.memory.predict(task)?;
+        let outcome = optimize(
+            runner,
+            task,
+            theta0,
+            &self.spec.ilc,
+            &mut self.maps,
+            self.delays.prior(),
+        )?;
+        self.delays.record(outcome.delay);
+        Ok(outcome)
+    }
+
+    /// One bootstrapping step: ILC from PS(τ), then consolidate (τ, θ*).
+    pub fn train<R: RolloutRunner + ?Sized>(
+        &mut self,
+        runner: &mut R,
+        task: &Task,
+    ) -> Result<TaskReport, SkillError> {
+        let outcome = self.optimize(runner, task)?;
+        let version = self.memory.consolidate(task, &outcome.best_theta)?;
+        Ok(TaskReport {
+            task: task.clone(),
+            rollouts: outcome.rollouts(),
+            first_mse: outcome.mse[0],
+            best_mse: outcome.best_mse(),
+            reason: outcome.reason,
+            delay: outcome.delay,
+            version,
+        })
+    }
+
+    /// Joint-space MSE of each task run with θ = PS(τ), no ILC.
+    pub fn evaluate<R: RolloutRunner + ?Sized>(
+        &self,
+        runner: &mut R,
+        tasks: &[Task],
+    ) -> Result<Vec<f64>, SkillError> {
+        tasks
+            .iter()
+            .map(|t| {
+                let theta = self.memory.predict(t)?;
+                Ok(runner.rollout(t, &theta)?.mse())
+            })
+            .collect()
+    }
+}

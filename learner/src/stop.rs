@@ -1,0 +1,138 @@
+//! When an ILC run on one task stops (DESIGN.md §3).
+//!
+//! Stop after rollout j when any holds:
+//! 1. **tolerance** — the best MSE so far is within the skill's absolute
+//!    tolerance (joint units², e.g. rad² for arm2);
+//! 2. **stalled** — the best MSE has not improved by more than `min_gain`
+//!    (1 %) over `patience` (3) consecutive rollouts;
+//! 3. **cap** — `max_rollouts` (50) rollouts ran.
+//!
+//! The count includes the first rollout, the one with θ₀ = PS(τ). The
+//! tolerance is what makes bootstrapping visible: with the relative rule alone
+//! a good first guess still earns ~8–13 rollouts on arm2, because that rule
+//! scales with the starting error.
+
+use serde::{Deserialize, Serialize};
+
+/// Stop-rule parameters of a skill.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StopRule {
+    /// Absolute MSE tolerance (joint units²).
+    pub tolerance_mse: f64,
+    /// Relative improvement of the best MSE that counts as progress (0.01).
+    pub min_gain: f64,
+    /// Rollouts without progress before stopping (3).
+    pub patience: usize,
+    /// Most rollouts per task, the first included (50).
+    pub max_rollouts: usize,
+}
+
+/// Why an ILC run stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum StopReason {
+    /// The best MSE reached the tolerance.
+    Tolerance,
+    /// No progress for `patience` rollouts.
+    Stalled,
+    /// `max_rollouts` ran.
+    Cap,
+}
+
+/// Tracks the best MSE over the rollouts of one task.
+#[derive(Clone, Debug)]
+pub struct StopTracker {
+    rule: StopRule,
+    best: f64,
+    rollouts: usize,
+    since_progress: usize,
+}
+
+impl StopTracker {
+    /// A tracker before the first rollout.
+    #[must_use]
+    pub fn new(rule: StopRule) -> Self {
+        Self {
+            rule,
+            best: f64::INFINITY,
+            rollouts: 0,
+            since_progress: 0,
+        }
+    }
+
+    /// Records the MSE of one more rollout; returns true if it is a new best.
+    pub fn observe(&mut self, mse: f64) -> bool {
+        self.rollouts += 1;
+        let improved = mse < self.best;
+        if mse < self.best * (1.0 - self.rule.min_gain) {
+            self.since_progress = 0;
+        } else {
+            self.since_progress += 1;
+        }
+        if improved {
+            self.best = mse;
+        }
+        improved
+    }
+
+    /// Why to stop now, if at all.
+    #[must_use]
+    pub fn verdict(&self) -> Option<StopReason> {
+        if self.best <= self.rule.tolerance_mse {
+            Some(StopReason::Tolerance)
+        } else if self.rollouts >= self.rule.max_rollouts {
+            Some(StopReason::Cap)
+        } else if self.since_progress >= self.rule.patience {
+            Some(StopReason::Stalled)
+        } else {
+            None
+        }
+    }
+
+    /// Best MSE so far.
+    #[must_use]
+    pub fn best(&self) -> f64 {
+        self.best
+    }
+
+    /// Rollouts observed.
+    #[must_use]
+    pub fn rollouts(&self) -> usize {
+        self.rollouts
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const RULE: StopRule = StopRule {
+        tolerance_mse: 1e-3,
+        min_gain: 0.01,
+        patience: 3,
+        max_rollouts: 10,
+    };
+
+    #[test]
+    fn stops_on_tolerance_stall_and_cap() {
+        let mut t = StopTracker::new(RULE);
+        t.observe(1.0);
+        assert_eq!(t.verdict(), None);
+        t.observe(5e-4);
+        assert_eq!(t.verdict(), Some(StopReason::Tolerance));
+
+        let mut t = StopTracker::new(RULE);
+        for mse in [1.0, 0.5, 0.499, 0.4985, 0.6] {
+            assert_eq!(t.verdict(), None);
+            t.observe(mse);
+        }
+        assert_eq!(t.verdict(), Some(StopReason::Stalled));
+        assert_eq!(t.best(), 0.4985);
+
+        let mut t = StopTracker::new(RULE);
+        for i in 0..10 {
+            t.observe(0.5f64.powi(i) + 0.01);
+        }
+        assert_eq!(t.verdict(), Some(StopReason::Cap));
+    }
+}

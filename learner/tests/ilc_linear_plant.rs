@@ -1,0 +1,112 @@
+//! ILC on a known delayed linear plant: the error shrinks and the delay is found.
+//!
+//! Plant (per DOF, control rate): `q(t) = Σ_k h_k u(t − d − k) + w(t)` with a
+//! short low-pass FIR h, a pure delay of d steps and a repeating disturbance w
+//! (what a feed-forward signal can cancel). The reference is a smooth curve.
+
+use skillmem_learner::delay::DelaySource;
+use skillmem_learner::ilc::IlcGains;
+use skillmem_learner::optimize::{optimize, IlcConfig};
+use skillmem_learner::runner::{RolloutRunner, RunnerError};
+use skillmem_learner::stop::{StopReason, StopRule};
+use skillmem_shared::dmp::{DmpConfig, MapCache, Theta};
+use skillmem_shared::rollout::{RolloutRecord, RolloutStats};
+use skillmem_shared::signal::Signal;
+use skillmem_shared::task::Task;
+
+const N: usize = 250;
+const PERIOD: f64 = 0.02;
+
+struct DelayedPlant {
+    delay: usize,
+    map: skillmem_shared::dmp::DmpMap,
+}
+
+impl DelayedPlant {
+    fn reference(j: usize, t: usize) -> f64 {
+        let x = t as f64 / N as f64;
+        (1.0 + j as f64) * (std::f64::consts::PI * x).sin().powi(2) * (2.0 * x + j as f64).cos()
+    }
+}
+
+impl RolloutRunner for DelayedPlant {
+    fn rollout(&mut self, _task: &Task, theta: &Theta) -> Result<RolloutRecord, RunnerError> {
+        let u = self.map.decode(theta);
+        let h = [0.25, 0.5, 0.25];
+        let mut q = Signal::zeros(2, N, PERIOD);
+        let mut q_ref = Signal::zeros(2, N, PERIOD);
+        for j in 0..2 {
+            for t in 0..N {
+                let mut y = 0.0;
+                for (k, hk) in h.iter().enumerate() {
+                    if let Some(s) = t.checked_sub(self.delay + k) {
+                        y += hk * u.at(j, s);
+                    }
+                }
+                // Zero in the rest phases, like a load that acts only in motion.
+                let x = t as f64 / N as f64;
+                let w =
+                    -0.3 * (std::f64::consts::PI * x).sin().powi(2) * (6.0 * x + j as f64).cos();
+                q.set(j, t, 0.5 * y + w);
+                q_ref.set(j, t, Self::reference(j, t));
+            }
+        }
+        Ok(RolloutRecord {
+            q_ref,
+            q,
+            u_ffwd: u,
+            u_fb: Signal::zeros(2, N, PERIOD),
+            stats: RolloutStats::default(),
+        })
+    }
+}
+
+#[test]
+fn ilc_cancels_the_error_of_a_delayed_linear_plant_and_finds_its_delay() {
+    for delay in [3usize, 8] {
+        let dmp = DmpConfig {
+            k_s: 400.0,
+            ..DmpConfig::default()
+        };
+        let mut plant = DelayedPlant {
+            delay,
+            map: skillmem_shared::dmp::DmpMap::new(&dmp, N, PERIOD).expect("valid"),
+        };
+        let config = IlcConfig {
+            gains: IlcGains {
+                kp: vec![1.0, 1.0],
+                kd: vec![0.0, 0.0],
+            },
+            window: 10,
+            max_delay_s: 0.4,
+            stop: StopRule {
+                tolerance_mse: 1e-6,
+                min_gain: 0.01,
+                patience: 3,
+                max_rollouts: 40,
+            },
+        };
+        let mut maps = MapCache::new(dmp);
+        let out = optimize(
+            &mut plant,
+            &Task(vec![]),
+            Theta::zeros(2, 22),
+            &config,
+            &mut maps,
+            None,
+        )
+        .expect("runs");
+        assert_eq!(out.delay.source, DelaySource::InputOutput);
+        // The FIR adds one step of group delay to the pure delay.
+        assert_eq!(out.delay.steps, delay + 1, "delay found");
+        let ratio = out.best_mse() / out.mse[0];
+        assert!(
+            ratio < 1e-3,
+            "delay {delay}: error ratio {ratio:e} after {} rollouts",
+            out.rollouts()
+        );
+        assert_eq!(out.reason, StopReason::Tolerance);
+        // Best iterate kept: nothing later was better.
+        assert!(out.mse.iter().all(|&m| m >= out.best_mse()));
+    }
+}

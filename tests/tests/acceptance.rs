@@ -1,0 +1,70 @@
+//! The learning core's acceptance figures (issue "learning core", Done when).
+//!
+//! * fig7 (3 repetitions × 15 samples, seed 1): `test_mse` at n = 0 equals
+//!   `zero_ffwd_mse` within 1 %; mean `test_mse` at n = 10 ≤ 0.15 × zero;
+//!   mean rollouts over n = 11..15 ≤ 0.6 × the mean over n = 1..3.
+//! * ILC alone on shape #50 at 1 kg reaches ≤ 0.01 × its zero-feed-forward MSE.
+//! * PID alone misses the path by ≥ 2 cm RMS at 2 kg.
+
+use skillmem_edge::robot::arm2::Arm2Robot;
+use skillmem_edge::robot::shapes::ShapeFamily;
+use skillmem_learner::experiment::arm2::{arm2_spec, Arm2Runner};
+use skillmem_learner::experiment::fig7::{self, Fig7Config};
+use skillmem_learner::skill::Skill;
+use skillmem_shared::task::Task;
+
+#[test]
+fn fig7_shows_the_bootstrapping_effect() {
+    let config = Fig7Config {
+        reps: 3,
+        samples: 15,
+        seed: 1,
+        tolerance_mse: None,
+    };
+    let result = fig7::run(&config, 2, &|_| {}).expect("experiment runs");
+    let means = fig7::means(&result);
+    let zero = result.zero_ffwd_mse;
+    assert!(
+        (means[0].0 / zero - 1.0).abs() < 0.01,
+        "n = 0: {} vs {zero}",
+        means[0].0
+    );
+    assert!(
+        means[10].0 <= 0.15 * zero,
+        "n = 10: {} = {:.4} × zero",
+        means[10].0,
+        means[10].0 / zero
+    );
+    let early = fig7::mean_rollouts(&result, 1, 3);
+    let late = fig7::mean_rollouts(&result, 11, 15);
+    assert!(
+        late <= 0.6 * early,
+        "rollouts {late} (n = 11..15) vs {early} (n = 1..3)"
+    );
+    // The memory improves as it learns: the last test error is the lowest so far or close.
+    assert!(means[15].0 < means[1].0);
+}
+
+#[test]
+fn ilc_alone_on_shape_50_at_1_kg_reaches_a_hundredth_of_the_error() {
+    let spec = arm2_spec(0);
+    let mut runner = Arm2Runner::new(Arm2Robot::default(), spec.dmp.clone());
+    let mut skill = Skill::new(spec).expect("valid spec");
+    let task = Task(vec![ShapeFamily::shape_of_index(50), 1.0]);
+    let out = skill.optimize(&mut runner, &task).expect("runs");
+    let ratio = out.best_mse() / out.mse[0];
+    assert!(ratio <= 0.01, "{ratio} after {} rollouts", out.rollouts());
+}
+
+#[test]
+fn pid_alone_misses_the_path_by_two_centimetres_at_2_kg() {
+    let robot = Arm2Robot::default();
+    let r = robot
+        .execute(
+            &Task(vec![ShapeFamily::shape_of_index(50), 2.0]),
+            &robot.zero_ffwd(),
+        )
+        .expect("runs");
+    let tip = robot.tip_rms_error(&r);
+    assert!(tip >= 0.02, "tip RMS {tip} m");
+}
