@@ -39,28 +39,38 @@ impl GaussianFilter {
     }
 
     /// Smooths `input` into `out` (same length).
+    ///
+    /// The interior is computed one tap at a time as a contiguous
+    /// `out += g_k · input[k..]` (which vectorises); the `half` samples at
+    /// each end, where the padding applies, one sample at a time.
     pub fn apply(&self, input: &[f64], out: &mut [f64]) {
         let n = input.len();
         if n == 0 {
             return;
         }
-        let h = self.half as isize;
-        let last = (n - 1) as isize;
-        for (t, o) in out.iter_mut().enumerate() {
-            let t = t as isize;
-            let mut acc = 0.0;
-            if t - h >= 0 && t + h <= last {
-                let start = (t - h) as usize;
-                for (g, x) in self.taps.iter().zip(&input[start..start + self.taps.len()]) {
-                    acc += g * x;
-                }
-            } else {
-                for (i, g) in self.taps.iter().enumerate() {
-                    let idx = (t + i as isize - h).clamp(0, last) as usize;
-                    acc += g * input[idx];
-                }
+        let h = self.half;
+        let edge = |t: usize| -> f64 {
+            self.taps
+                .iter()
+                .enumerate()
+                .map(|(i, g)| g * input[(t + i).saturating_sub(h).min(n - 1)])
+                .sum()
+        };
+        if n <= 2 * h {
+            for (t, o) in out.iter_mut().enumerate() {
+                *o = edge(t);
             }
-            *o = acc;
+            return;
+        }
+        let interior = &mut out[h..n - h];
+        interior.fill(0.0);
+        for (k, g) in self.taps.iter().enumerate() {
+            for (o, x) in interior.iter_mut().zip(&input[k..k + n - 2 * h]) {
+                *o += g * x;
+            }
+        }
+        for t in (0..h).chain(n - h..n) {
+            out[t] = edge(t);
         }
     }
 }
@@ -92,6 +102,28 @@ mod tests {
             assert!((out[30 - k] - out[30 + k]).abs() < 1e-15);
         }
         assert!((out.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn equals_the_direct_convolution_with_padding() {
+        for (window, n) in [(20, 300), (15, 40), (10, 9), (4, 3)] {
+            let f = GaussianFilter::new(window);
+            let x: Vec<f64> = (0..n).map(|i| ((i * 37) % 11) as f64 - 5.0).collect();
+            let mut out = vec![0.0; n];
+            f.apply(&x, &mut out);
+            let h = window as isize / 2;
+            for t in 0..n as isize {
+                let direct: f64 = (-h..=h)
+                    .map(|k| {
+                        f.taps[(k + h) as usize] * x[(t + k).clamp(0, n as isize - 1) as usize]
+                    })
+                    .sum();
+                assert!(
+                    (out[t as usize] - direct).abs() < 1e-12,
+                    "window {window}, n {n}, t {t}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -103,9 +103,13 @@ impl Oselm {
         if self.ph.len() != hn {
             self.ph = vec![0.0; hn];
         }
-        // ph = P h (P symmetric, so hᵀP = phᵀ).
-        for (i, out) in self.ph.iter_mut().enumerate() {
-            *out = dot(&self.p[i * hn..(i + 1) * hn], h);
+        // ph = P h = Σ_j P[:, j] h_j (P symmetric: rows are columns), as
+        // contiguous axpys; hᵀP = phᵀ.
+        self.ph.fill(0.0);
+        for (row, &hj) in self.p.chunks_exact(hn).zip(h) {
+            for (o, pij) in self.ph.iter_mut().zip(row) {
+                *o += pij * hj;
+            }
         }
         let denom = self.forgetting + dot(h, &self.ph);
         // β ← β + k (t − βᵀh)ᵀ with k = ph / denom, one output column at a time.
@@ -137,9 +141,23 @@ impl Oselm {
     }
 }
 
+/// Dot product with four independent accumulators, so that it vectorises.
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 #[cfg(test)]

@@ -53,6 +53,12 @@ fn ilc_alone_on_shape_50_at_1_kg_reaches_a_hundredth_of_the_error() {
     let task = Task(vec![ShapeFamily::shape_of_index(50), 1.0]);
     let out = skill.optimize(&mut runner, &task).expect("runs");
     let ratio = out.best_mse() / out.mse[0];
+    eprintln!(
+        "ILC alone, shape #50 at 1 kg: {ratio:.5} × zero-ffwd after {} rollouts ({:?}, delay {} ms)",
+        out.rollouts(),
+        out.reason,
+        out.delay.seconds * 1e3
+    );
     assert!(ratio <= 0.01, "{ratio} after {} rollouts", out.rollouts());
 }
 

@@ -240,7 +240,7 @@ pub fn write(result: &Fig7Result, dir: &Path) -> anyhow::Result<String> {
         for (i, t) in r.tasks.iter().enumerate() {
             writeln!(
                 tasks,
-                "{},{},{},{},{},{:e},{:e},{:?},{},{}",
+                "{},{},{},{},{},{:e},{:e},{:?},{},{:?}",
                 r.rep,
                 i + 1,
                 t.task.0[0],
@@ -250,7 +250,7 @@ pub fn write(result: &Fig7Result, dir: &Path) -> anyhow::Result<String> {
                 t.best_mse,
                 t.reason,
                 t.delay.seconds,
-                format!("{:?}", t.delay.source)
+                t.delay.source
             )?;
         }
     }

@@ -23,10 +23,12 @@ pub struct DmpMap {
     config: DmpConfig,
     len: usize,
     period_s: f64,
-    /// `len × P` decode matrix.
-    decode: DMatrix<f64>,
-    /// `P × len` fit operator.
-    fit: DMatrix<f64>,
+    /// `len × P` decode matrix, column-major: column c is `decode[c·len..]`.
+    decode: Vec<f64>,
+    /// The `P × len` fit operator, column-major: column t (the weights of
+    /// sample t) is `fit[t·P..]`.
+    fit: Vec<f64>,
+    params: usize,
 }
 
 impl DmpMap {
@@ -72,8 +74,9 @@ impl DmpMap {
             config: config.clone(),
             len,
             period_s,
-            decode,
-            fit,
+            decode: decode.as_slice().to_vec(),
+            fit: fit.as_slice().to_vec(),
+            params: p,
         })
     }
 
@@ -101,23 +104,28 @@ impl DmpMap {
         self.period_s
     }
 
-    /// Decodes one DOF's parameters into `out` (length `len`): `out = D θ_dof`.
+    /// Decodes one DOF's parameters into `out` (length `len`): `out = D θ_dof`,
+    /// as one contiguous axpy per column (vectorises).
     pub fn decode_dof(&self, params: &[f64], out: &mut [f64]) {
-        let p = self.decode.ncols();
         out.fill(0.0);
-        for (c, &w) in params.iter().take(p).enumerate() {
+        for (col, &w) in self.decode.chunks_exact(self.len).zip(params) {
             if w != 0.0 {
-                for (o, d) in out.iter_mut().zip(self.decode.column(c).iter()) {
+                for (o, d) in out.iter_mut().zip(col) {
                     *o += w * d;
                 }
             }
         }
     }
 
-    /// Fits one DOF's parameters to the samples `u` (length `len`): `θ_dof = P u`.
+    /// Fits one DOF's parameters to the samples `u` (length `len`): `θ_dof = P u`,
+    /// as one contiguous axpy of length K + 2 per sample.
     pub fn encode_dof(&self, u: &[f64], params: &mut [f64]) {
-        for (r, out) in params.iter_mut().enumerate() {
-            *out = self.fit.row(r).iter().zip(u).map(|(a, b)| a * b).sum();
+        let params = &mut params[..self.params];
+        params.fill(0.0);
+        for (col, &x) in self.fit.chunks_exact(self.params).zip(u) {
+            for (p, f) in params.iter_mut().zip(col) {
+                *p += x * f;
+            }
         }
     }
 
