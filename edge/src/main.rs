@@ -1,9 +1,13 @@
 //! `skillmem-edge`: the robot-side process.
 //!
-//! `skillmem-edge simulate` replays actuator torques open loop through the
-//! arm2 model (see [`skillmem_edge::simulate`] for the file formats). Input
-//! errors exit with code 2 and a message naming the line; other failures
-//! exit with code 1.
+//! * `skillmem-edge run` — the edge process: the control loop of a plant and
+//!   the zenoh node that takes rollout commands from a learner
+//!   ([`skillmem_edge::node`]);
+//! * `skillmem-edge simulate` — open-loop replay of actuator torques through
+//!   the arm2 model ([`skillmem_edge::simulate`]).
+//!
+//! Input errors exit with code 2 and a message naming the file and line or
+//! field; other failures exit with code 1.
 
 use std::fs::File;
 use std::path::PathBuf;
@@ -11,6 +15,8 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
+use skillmem_edge::cli::{run_edge, RunArgs};
+use skillmem_edge::config::ConfigError;
 use skillmem_edge::plant::arm2::Arm2Params;
 use skillmem_edge::simulate::{check_load, read_torques, replay, write_states, SimulateError};
 
@@ -33,6 +39,12 @@ enum PlantKind {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run the edge: the fixed-rate control loop and the zenoh node.
+    ///
+    /// With --config, the TOML file (see deploy/edge.toml); the flags override
+    /// it. Without, the flags and the embedded defaults: peer mode on
+    /// loopback, multicast scouting off, max pacing.
+    Run(RunArgs),
     /// Replay actuator torques open loop through a plant model (no controller).
     ///
     /// IN.csv has header `t,tau1,tau2`, rows 1 ms apart, torques in N·m held
@@ -62,9 +74,10 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            if e.chain()
-                .any(|c| c.downcast_ref::<SimulateError>().is_some())
-            {
+            if e.chain().any(|c| {
+                c.downcast_ref::<SimulateError>().is_some()
+                    || c.downcast_ref::<ConfigError>().is_some()
+            }) {
                 ExitCode::from(2)
             } else {
                 ExitCode::from(1)
@@ -75,6 +88,16 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Run(args) => {
+            tracing_subscriber::fmt()
+                .with_env_filter(
+                    tracing_subscriber::EnvFilter::try_from_default_env()
+                        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+                )
+                .with_writer(std::io::stderr)
+                .init();
+            run_edge(args)
+        }
         Command::Simulate {
             plant: PlantKind::Arm2,
             load,

@@ -14,6 +14,8 @@
 //! edge process steps the same [`RolloutRun::tick`] against a clock.
 //! After [`RolloutRun::new`] the ticks do not allocate.
 
+use std::borrow::Cow;
+
 use skillmem_shared::rollout::{RolloutRecord, RolloutStats};
 use skillmem_shared::signal::Signal;
 use thiserror::Error;
@@ -50,9 +52,11 @@ pub enum RolloutError {
 }
 
 /// One rollout in progress: preallocated buffers and the tick counter.
+/// It borrows or owns its reference and feed-forward (`RolloutRun<'static>`
+/// with owned data moves to the real-time thread as a job).
 pub struct RolloutRun<'a> {
-    reference: &'a JointTrajectory,
-    u_ffwd: &'a Signal,
+    reference: Cow<'a, JointTrajectory>,
+    u_ffwd: Cow<'a, Signal>,
     substeps: usize,
     tick: usize,
     sensed: Sensed,
@@ -69,15 +73,26 @@ impl<'a> RolloutRun<'a> {
     pub fn new<P: Plant, C: FeedbackController>(
         plant: &P,
         controller: &C,
-        reference: &'a JointTrajectory,
-        u_ffwd: &'a Signal,
+        reference: Cow<'a, JointTrajectory>,
+        u_ffwd: Cow<'a, Signal>,
         substeps: usize,
     ) -> Result<Self, RolloutError> {
-        let dof = plant.dof();
-        if controller.dof() != dof || reference.dof() != dof || u_ffwd.channels() != dof {
+        Self::for_dof(plant.dof(), controller.dof(), reference, u_ffwd, substeps)
+    }
+
+    /// Prepares a rollout for a plant and controller of the given DOF.
+    pub fn for_dof(
+        plant_dof: usize,
+        controller_dof: usize,
+        reference: Cow<'a, JointTrajectory>,
+        u_ffwd: Cow<'a, Signal>,
+        substeps: usize,
+    ) -> Result<Self, RolloutError> {
+        let dof = plant_dof;
+        if controller_dof != dof || reference.dof() != dof || u_ffwd.channels() != dof {
             return Err(RolloutError::Dof {
                 plant: dof,
-                controller: controller.dof(),
+                controller: controller_dof,
                 reference: reference.dof(),
                 ffwd: u_ffwd.channels(),
             });
@@ -91,6 +106,7 @@ impl<'a> RolloutRun<'a> {
         }
         let n = u_ffwd.len();
         let period = u_ffwd.period_s();
+        let played = u_ffwd.as_ref().clone();
         Ok(Self {
             reference,
             u_ffwd,
@@ -104,11 +120,25 @@ impl<'a> RolloutRun<'a> {
             record: RolloutRecord {
                 q_ref: Signal::zeros(dof, n, period),
                 q: Signal::zeros(dof, n, period),
-                u_ffwd: u_ffwd.clone(),
+                u_ffwd: played,
                 u_fb: Signal::zeros(dof, n, period),
                 stats: RolloutStats::default(),
             },
         })
+    }
+
+    /// The reference's first sample (the start pose), one value per DOF,
+    /// written into `out`.
+    pub fn start_pose(&self, out: &mut [f64]) {
+        for (j, o) in out.iter_mut().enumerate().take(self.reference.dof()) {
+            *o = self.reference.q.at(j, 0);
+        }
+    }
+
+    /// The record so far.
+    #[must_use]
+    pub fn record(&self) -> &RolloutRecord {
+        &self.record
     }
 
     /// True when every tick has run.
@@ -175,7 +205,13 @@ pub fn execute<P: Plant, C: FeedbackController>(
     u_ffwd: &Signal,
     substeps: usize,
 ) -> Result<RolloutRecord, RolloutError> {
-    let mut run = RolloutRun::new(plant, controller, reference, u_ffwd, substeps)?;
+    let mut run = RolloutRun::new(
+        plant,
+        controller,
+        Cow::Borrowed(reference),
+        Cow::Borrowed(u_ffwd),
+        substeps,
+    )?;
     while run.tick(plant, controller) {}
     Ok(run.into_record())
 }

@@ -5,15 +5,18 @@
 //! * [`oselm`], [`skill_memory`] — the OS-ELM skill memory PS(τ) (paper eq. 4);
 //! * [`skill`] — one skill's bootstrapping loop (paper Fig. 3);
 //! * [`runner`] — the one capability the learner needs of a robot;
-//! * [`experiment`] — the paper's experiments, in process.
+//! * [`experiment`] — the paper's experiments;
+//! * [`service`] — the learner over zenoh: edges, the shared memory, sessions.
 
 pub mod delay;
+pub mod demo;
 pub mod experiment;
 pub mod filter;
 pub mod ilc;
 pub mod optimize;
 pub mod oselm;
 pub mod runner;
+pub mod service;
 pub mod skill;
 pub mod skill_memory;
 pub mod stop;

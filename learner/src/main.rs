@@ -1,14 +1,34 @@
 //! `skillmem-learner`: the learning side (ILC, skill memory, experiments).
 //!
-//! `skillmem-learner experiment fig7 --plant arm2 --reps N --samples M --seed S --out DIR`
-//! runs the bootstrapping experiment of the paper's Fig. 7 in this process
-//! and writes `DIR/fig7.csv` (see [`skillmem_learner::experiment::fig7`]).
+//! * `demo` — a learner and two simulated edges over loopback zenoh
+//!   ([`skillmem_learner::demo`]);
+//! * `serve` / `train` — the learner service, without or with a training
+//!   session ([`skillmem_learner::service`]);
+//! * `experiment fig7` — the paper's Fig. 7, in process or over K edges
+//!   ([`skillmem_learner::experiment::fig7`]);
+//! * `edge-worker` (hidden) — the edge's `run`, so that this binary can spawn
+//!   simulated edges.
 
 use std::path::PathBuf;
-use std::time::Instant;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
 
+use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
+use rand::{Rng, SeedableRng};
+use skillmem_edge::cli::RunArgs;
+use skillmem_edge::robot::shapes::ShapeFamily;
+use skillmem_learner::demo::{self, DemoConfig};
+use skillmem_learner::experiment::arm2::arm2_spec;
 use skillmem_learner::experiment::fig7;
+use skillmem_learner::service::edges::{EdgeLink, EdgePool, PooledRunner};
+use skillmem_learner::service::learner::LearnerService;
+use skillmem_learner::service::session::train;
+use skillmem_learner::service::spawn::EdgeProcesses;
+use skillmem_shared::msg::NodeId;
+use skillmem_shared::task::Task;
+use skillmem_transport::{Node, ZenohConfig};
 
 #[derive(Parser)]
 #[command(
@@ -23,9 +43,88 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The whole system on this machine: a learner and simulated arm2 edges
+    /// over loopback zenoh (peer mode, no router), a training session, the
+    /// test set after every model version; writes DIR/summary.json.
+    Demo {
+        /// Training samples.
+        #[arg(long, default_value_t = 8)]
+        samples: usize,
+        /// Simulated edges (processes).
+        #[arg(long, default_value_t = 2)]
+        edges: usize,
+        /// Seed of the tasks and the memory.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output directory.
+        #[arg(long, default_value = "out/demo")]
+        out: PathBuf,
+        /// Learner port on 127.0.0.1; the edges use the next ones.
+        #[arg(long, default_value_t = 7447)]
+        port: u16,
+        /// Edge program (e.g. target/release/skillmem-edge); default: this binary's edge-worker.
+        #[arg(long)]
+        edge_bin: Option<PathBuf>,
+    },
+    /// The learner service without a session: the skill memory, model
+    /// versions to edges, the predict and status queryables. Stops on Ctrl-C.
+    Serve(ServiceArgs),
+    /// The learner service with a training session over the live edges:
+    /// each idle edge learns its own random task; one shared memory.
+    Train {
+        #[command(flatten)]
+        service: ServiceArgs,
+        /// Training samples.
+        #[arg(long, default_value_t = 8)]
+        samples: usize,
+        /// Seed of the tasks and the memory.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Edges to wait for before training.
+        #[arg(long, default_value_t = 1)]
+        min_edges: usize,
+        /// How long to wait for them, s.
+        #[arg(long, default_value_t = 60)]
+        wait_s: u64,
+        /// Keep serving after the session (until Ctrl-C).
+        #[arg(long)]
+        keep_serving: bool,
+    },
     /// Run one of the paper's experiments and write CSV and a markdown summary.
     #[command(subcommand)]
     Experiment(Experiment),
+    /// The edge's `run` (spawned by demo, experiments and tests).
+    #[command(hide = true)]
+    EdgeWorker(RunArgs),
+}
+
+#[derive(clap::Args, Clone)]
+struct ServiceArgs {
+    /// Learner name.
+    #[arg(long, default_value = "learner-1")]
+    id: NodeId,
+    /// zenoh endpoint to listen on (repeatable).
+    #[arg(long, default_values_t = vec!["tcp/127.0.0.1:7447".to_string()])]
+    listen: Vec<String>,
+    /// zenoh endpoint to connect to (repeatable).
+    #[arg(long)]
+    connect: Vec<String>,
+    /// A zenoh JSON5 configuration file (deploy/zenoh/*.json5) instead of the flags.
+    #[arg(long)]
+    zenoh_config: Option<PathBuf>,
+}
+
+impl ServiceArgs {
+    fn zenoh(&self) -> ZenohConfig {
+        let mut z = ZenohConfig::loopback(0, &[]);
+        z.listen = self.listen.clone();
+        z.connect = self.connect.clone();
+        z.config_file = self.zenoh_config.clone();
+        if self.zenoh_config.is_some() {
+            z.listen.clear();
+        }
+        z
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -63,11 +162,130 @@ enum Experiment {
         /// ILC stop tolerance, absolute joint MSE in rad² (default: the skill's, 1e-5).
         #[arg(long)]
         tolerance: Option<f64>,
+        /// Edge processes to run the rollouts on (0: in this process).
+        #[arg(long, default_value_t = 0)]
+        edges: usize,
+        /// Learner port on 127.0.0.1 when --edges > 0; the edges use the next ones.
+        #[arg(long, default_value_t = 7460)]
+        port: u16,
+        /// Edge program (e.g. target/release/skillmem-edge); default: this binary's edge-worker.
+        #[arg(long)]
+        edge_bin: Option<PathBuf>,
     },
 }
 
+fn init_log() {
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+        )
+        .with_writer(std::io::stderr)
+        .try_init();
+}
+
+fn shutdown_flag() -> anyhow::Result<Arc<AtomicBool>> {
+    let flag = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(signal, flag.clone())
+            .context("cannot install a signal handler")?;
+    }
+    Ok(flag)
+}
+
+fn start_service(args: &ServiceArgs, seed: u64) -> anyhow::Result<LearnerService> {
+    let node = Arc::new(Node::open(&args.zenoh()).context("cannot open the zenoh session")?);
+    LearnerService::start(
+        node,
+        arm2_spec(seed),
+        args.id.clone(),
+        Duration::from_secs(60),
+    )
+}
+
+fn serve_until(service: &LearnerService, shutdown: &AtomicBool) {
+    while !shutdown.load(Ordering::Relaxed) {
+        service.greet_new_edges();
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
 fn main() -> anyhow::Result<()> {
+    init_log();
     match Cli::parse().command {
+        Command::EdgeWorker(args) => skillmem_edge::cli::run_edge(args),
+        Command::Demo {
+            samples,
+            edges,
+            seed,
+            out,
+            port,
+            edge_bin,
+        } => {
+            anyhow::ensure!(edges > 0, "--edges must be at least 1");
+            let summary = demo::run(&DemoConfig {
+                samples,
+                edges,
+                seed,
+                out: out.clone(),
+                port,
+                edge_program: edge_bin,
+            })?;
+            println!("{}", demo::table(&summary));
+            eprintln!("wrote {}", out.join("summary.json").display());
+            Ok(())
+        }
+        Command::Serve(args) => {
+            let shutdown = shutdown_flag()?;
+            let service = start_service(&args, 1)?;
+            eprintln!("learner {} serving skill arm2; Ctrl-C stops", args.id);
+            serve_until(&service, &shutdown);
+            Ok(())
+        }
+        Command::Train {
+            service: args,
+            samples,
+            seed,
+            min_edges,
+            wait_s,
+            keep_serving,
+        } => {
+            let shutdown = shutdown_flag()?;
+            let service = start_service(&args, seed)?;
+            let live = service
+                .link()
+                .wait_for_edges(min_edges, Duration::from_secs(wait_s));
+            anyhow::ensure!(
+                live.len() >= min_edges,
+                "only {} of {min_edges} edges within {wait_s} s",
+                live.len()
+            );
+            service.greet_new_edges();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x7A1);
+            let tasks: Vec<Task> = (0..samples)
+                .map(|_| {
+                    Task(vec![
+                        ShapeFamily::shape_of_index(rng.random_range(1..=100usize)),
+                        rng.random_range(0.0..=2.0),
+                    ])
+                })
+                .collect();
+            eprintln!("training {samples} tasks on {} edges", live.len());
+            let result = train(&service, tasks, &live, &|edge, r| {
+                eprintln!(
+                    "  version {} from {edge}: {} rollouts, MSE {:.2e} → {:.2e} rad²",
+                    r.version, r.rollouts, r.first_mse, r.best_mse
+                );
+            })?;
+            eprintln!(
+                "session done: model version {}",
+                result.snapshots.last().map_or(0, |m| m.version)
+            );
+            if keep_serving {
+                serve_until(&service, &shutdown);
+            }
+            Ok(())
+        }
         Command::Experiment(Experiment::Fig7 {
             plant: PlantKind::Arm2,
             reps,
@@ -76,10 +294,19 @@ fn main() -> anyhow::Result<()> {
             out,
             threads,
             tolerance,
+            edges,
+            port,
+            edge_bin,
         }) => {
             anyhow::ensure!(reps > 0, "--reps must be at least 1");
             let threads = threads
-                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from))
+                .unwrap_or_else(|| {
+                    if edges > 0 {
+                        edges
+                    } else {
+                        std::thread::available_parallelism().map_or(1, usize::from)
+                    }
+                })
                 .min(reps);
             let config = fig7::Fig7Config {
                 reps,
@@ -88,8 +315,33 @@ fn main() -> anyhow::Result<()> {
                 tolerance_mse: tolerance,
             };
             let start = Instant::now();
-            eprintln!("fig7: {reps} repetitions × {samples} samples on {threads} threads");
-            let result = fig7::run(&config, threads, &|r| {
+            eprintln!("fig7: {reps} repetitions × {samples} samples on {threads} threads, {edges} edge processes");
+            // With edges: a learner node, K edge processes, a pool of idle edges.
+            let remote = if edges > 0 {
+                let node = Arc::new(Node::open(&ZenohConfig::loopback(port, &[]))?);
+                let link = EdgeLink::new(node, NodeId::new("arm2")?, Duration::from_secs(60))?;
+                let procs = EdgeProcesses::spawn(edges, port + 1, port, edge_bin, "max")?;
+                let live = link.wait_for_edges(edges, Duration::from_secs(60));
+                anyhow::ensure!(
+                    live.len() >= edges,
+                    "only {} of {edges} edges came up",
+                    live.len()
+                );
+                Some((link, EdgePool::new(live), procs))
+            } else {
+                None
+            };
+            let factory: Box<fig7::RunnerFactory<'_>> = match &remote {
+                Some((link, pool, _)) => Box::new(move || {
+                    Box::new(PooledRunner {
+                        link: link.clone(),
+                        pool: pool.clone(),
+                        dmp: arm2_spec(0).dmp,
+                    })
+                }),
+                None => fig7::in_process(),
+            };
+            let result = fig7::run_with(&config, threads, factory.as_ref(), &|r| {
                 let rollouts: usize = r.tasks.iter().map(|t| t.rollouts).sum();
                 eprintln!(
                     "  rep {} done after {:.1} s: {} ILC rollouts, final test_mse {:.3e}",

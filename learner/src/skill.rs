@@ -8,7 +8,7 @@
 //! consolidate (τ, θ*). [`Skill::evaluate`] runs tasks with θ = PS(τ) and no ILC.
 
 use serde::{Deserialize, Serialize};
-use skillmem_shared::dmp::{DmpConfig, MapCache};
+use skillmem_shared::dmp::{DmpConfig, MapCache, Theta};
 use skillmem_shared::task::{Task, TaskSpace};
 use thiserror::Error;
 
@@ -83,6 +83,7 @@ impl Skill {
     pub fn new(spec: SkillSpec) -> Result<Self, SkillError> {
         let memory = SkillMemory::new(
             spec.memory,
+            &spec.name,
             spec.space.clone(),
             spec.dof,
             spec.dmp.params_per_dof(),
@@ -113,7 +114,8 @@ impl Skill {
         self.delays.prior()
     }
 
-    /// Runs ILC on `task` from θ₀ = PS(τ) without consolidating.
+    /// Runs ILC on `task` from θ₀ = PS(τ) without consolidating (nor
+    /// recording its delay; [`Skill::finish_task`] does both).
     pub fn optimize<R: RolloutRunner + ?Sized>(
         &mut self,
         runner: &mut R,
@@ -128,7 +130,6 @@ impl Skill {
             &mut self.maps,
             self.delays.prior(),
         )?;
-        self.delays.record(outcome.delay);
         Ok(outcome)
     }
 
@@ -139,6 +140,23 @@ impl Skill {
         task: &Task,
     ) -> Result<TaskReport, SkillError> {
         let outcome = self.optimize(runner, task)?;
+        self.finish_task(task, &outcome)
+    }
+
+    /// What an ILC run on `task` needs from the skill, for running it without
+    /// holding the skill (several edges at once): θ₀ = PS(τ) and the delay prior.
+    pub fn begin_task(&self, task: &Task) -> Result<(Theta, Option<DelayEstimate>), SkillError> {
+        Ok((self.memory.predict(task)?, self.delays.prior()))
+    }
+
+    /// Consolidates the outcome of an ILC run on `task` (see [`Skill::begin_task`])
+    /// and records the delay it measured.
+    pub fn finish_task(
+        &mut self,
+        task: &Task,
+        outcome: &IlcOutcome,
+    ) -> Result<TaskReport, SkillError> {
+        self.delays.record(outcome.delay);
         let version = self.memory.consolidate(task, &outcome.best_theta)?;
         Ok(TaskReport {
             task: task.clone(),

@@ -1,22 +1,16 @@
 //! The skill memory PS(τ): an extreme learning machine from task to θ (paper eq. 4).
 //!
-//! ```text
-//! τ̂ = scale(τ) ∈ [−1, 1]ᴹ                      (the skill's declared bounds)
-//! h = σ(W_inp τ̂ + b),  σ(x) = 1 / (1 + e^{−x})  (H = 50 hidden units)
-//! PS(τ) = βᵀ h ∈ ℝᴺ,   N = DOF × (K + 2)        (θ, DOF-major)
-//! ```
-//!
-//! `W_inp` (H × M) and `b` (H) are drawn uniformly from [−1, 1] by a ChaCha8
-//! generator from the memory's recorded seed, so a memory is reproducible
-//! from (seed, samples). β is learnt incrementally by the regularised OS-ELM
-//! of [`crate::oselm`], starting from β = 0: the untrained memory predicts
-//! θ = 0, a zero feed-forward signal. Each [`SkillMemory::consolidate`] adds
-//! one sample (τ, θ*) and bumps the model version.
+//! The model is [`skillmem_shared::model`]'s (`PS(τ) = βᵀ σ(W_inp τ̂ + b)`,
+//! H = 50, weights from a recorded seed); this type adds the training state:
+//! β is learnt incrementally by the regularised OS-ELM of [`crate::oselm`],
+//! starting from β = 0, so the untrained memory predicts θ = 0, a zero
+//! feed-forward signal. Each [`SkillMemory::consolidate`] adds one sample
+//! (τ, θ*) and bumps the version; [`SkillMemory::snapshot`] is the
+//! [`ElmModel`] the learner publishes to the edges.
 
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use skillmem_shared::dmp::{Theta, ThetaError};
+use skillmem_shared::dmp::{DmpConfig, Theta, ThetaError};
+use skillmem_shared::model::{readout, ElmInput, ElmModel};
 use skillmem_shared::task::{Task, TaskError, TaskSpace};
 use thiserror::Error;
 
@@ -65,31 +59,23 @@ pub enum MemoryError {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SkillMemory {
     config: MemoryConfig,
-    space: TaskSpace,
+    skill: String,
     dof: usize,
     per_dof: usize,
-    w_inp: Vec<f64>,
-    bias: Vec<f64>,
+    input: ElmInput,
     readout: Oselm,
     version: u64,
 }
 
 impl SkillMemory {
-    /// An untrained memory for θ of `dof × per_dof` values over `space`.
+    /// An untrained memory of skill `skill` for θ of `dof × per_dof` values over `space`.
     pub fn new(
         config: MemoryConfig,
+        skill: &str,
         space: TaskSpace,
         dof: usize,
         per_dof: usize,
     ) -> Result<Self, MemoryError> {
-        let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
-        let m = space.dim();
-        let w_inp = (0..config.hidden * m)
-            .map(|_| rng.random_range(-1.0..=1.0))
-            .collect();
-        let bias = (0..config.hidden)
-            .map(|_| rng.random_range(-1.0..=1.0))
-            .collect();
         Ok(Self {
             readout: Oselm::new(
                 config.hidden,
@@ -97,12 +83,11 @@ impl SkillMemory {
                 config.ridge,
                 config.forgetting,
             )?,
+            input: ElmInput::new(space, config.hidden, config.seed),
+            skill: skill.to_string(),
             config,
-            space,
             dof,
             per_dof,
-            w_inp,
-            bias,
             version: 0,
         })
     }
@@ -110,7 +95,7 @@ impl SkillMemory {
     /// The task space.
     #[must_use]
     pub fn space(&self) -> &TaskSpace {
-        &self.space
+        self.input.space()
     }
 
     /// Model version: the number of consolidations.
@@ -133,30 +118,33 @@ impl SkillMemory {
 
     /// Hidden activations `h(τ)`.
     pub fn hidden(&self, task: &Task) -> Result<Vec<f64>, TaskError> {
-        let x = self.space.scale(task)?;
-        let m = x.len();
-        Ok(self
-            .bias
-            .iter()
-            .enumerate()
-            .map(|(j, b)| {
-                let a: f64 = self.w_inp[j * m..(j + 1) * m]
-                    .iter()
-                    .zip(&x)
-                    .map(|(w, x)| w * x)
-                    .sum::<f64>()
-                    + b;
-                1.0 / (1.0 + (-a).exp())
-            })
-            .collect())
+        self.input.activations(task)
+    }
+
+    /// The model as published to edges: input layer, β, version, and the
+    /// DMP `dmp` that decodes its θ.
+    #[must_use]
+    pub fn snapshot(&self, dmp: &DmpConfig) -> ElmModel {
+        ElmModel {
+            skill: self.skill.clone(),
+            version: self.version,
+            samples: self.readout.samples(),
+            dof: self.dof,
+            per_dof: self.per_dof,
+            dmp: dmp.clone(),
+            input: self.input.clone(),
+            beta: self.readout.beta().to_vec(),
+        }
     }
 
     /// θ = PS(τ).
     pub fn predict(&self, task: &Task) -> Result<Theta, MemoryError> {
         let h = self.hidden(task)?;
-        let mut out = vec![0.0; self.dof * self.per_dof];
-        self.readout.predict(&h, &mut out);
-        Ok(Theta::from_values(self.dof, self.per_dof, out)?)
+        Ok(Theta::from_values(
+            self.dof,
+            self.per_dof,
+            readout(self.readout.beta(), &h),
+        )?)
     }
 
     /// Learns one sample (τ, θ*) and bumps the version.
@@ -202,6 +190,7 @@ mod tests {
                 seed,
                 ..MemoryConfig::default()
             },
+            "arm2",
             space,
             2,
             22,
@@ -237,6 +226,13 @@ mod tests {
         assert_eq!(m.version(), 30);
         let (s, l) = (0.55, 1.3);
         let p = m.predict(&Task(vec![s, l])).expect("in space");
+        // The published snapshot predicts the same θ.
+        assert_eq!(
+            m.snapshot(&DmpConfig::default())
+                .predict(&Task(vec![s, l]))
+                .expect("in space"),
+            p
+        );
         let t = target(s, l);
         let err = p
             .values()

@@ -7,11 +7,18 @@
 //!   (joint trajectories, feed-forward and feedback commands);
 //! * [`task`] — task parameters τ and the declared bounds of a skill's task space;
 //! * [`dmp`] — the DMP that encodes a feed-forward signal into θ (paper eq. 1–2);
-//! * [`rollout::RolloutRecord`] — what one execution of a task returns.
+//! * [`rollout::RolloutRecord`] — what one execution of a task returns;
+//! * [`model::ElmModel`] — a published version of a skill memory (PS(τ));
+//! * [`msg`], [`keys`], [`wire`] — the protocol: messages per direction,
+//!   every zenoh key with its payload type, and the one codec module.
 //!
 //! See `ARCHITECTURE.md` at the repository root for how the pieces fit.
 
 pub mod dmp;
+pub mod keys;
+pub mod model;
+pub mod msg;
 pub mod rollout;
 pub mod signal;
 pub mod task;
+pub mod wire;

@@ -97,27 +97,41 @@ fn mean(x: &[f64]) -> f64 {
     x.iter().sum::<f64>() / x.len().max(1) as f64
 }
 
-/// Runs one repetition.
-pub fn run_rep(rep: usize, config: &Fig7Config, test: &[Task]) -> anyhow::Result<RepResult> {
+/// Makes the runner of one repetition: in process, or over edges.
+pub type RunnerFactory<'a> = dyn Fn() -> Box<dyn RolloutRunner + Send> + Sync + 'a;
+
+/// The in-process runner factory (`--edges 0`).
+#[must_use]
+pub fn in_process() -> Box<RunnerFactory<'static>> {
+    Box::new(|| Box::new(Arm2Runner::new(Arm2Robot::default(), arm2_spec(0).dmp)))
+}
+
+/// Runs one repetition with a runner from `runners`.
+pub fn run_rep(
+    rep: usize,
+    config: &Fig7Config,
+    test: &[Task],
+    runners: &RunnerFactory<'_>,
+) -> anyhow::Result<RepResult> {
     let seed = splitmix64(config.seed.wrapping_add(rep as u64));
     let mut spec = arm2_spec(seed);
     if let Some(t) = config.tolerance_mse {
         spec.ilc.stop.tolerance_mse = t;
     }
-    let mut runner = Arm2Runner::new(Arm2Robot::default(), spec.dmp.clone());
+    let mut runner = runners();
     let mut skill = Skill::new(spec)?;
     let mut order = ChaCha8Rng::seed_from_u64(seed ^ 0x5EED_7A5C);
-    let mut test_mse = vec![mean(&skill.evaluate(&mut runner, test)?)];
+    let mut test_mse = vec![mean(&skill.evaluate(runner.as_mut(), test)?)];
     let mut tasks = Vec::with_capacity(config.samples);
     for n in 1..=config.samples {
         let index = order.random_range(1..=100usize);
         let load = order.random_range(0.0..=2.0);
         let task = Task(vec![ShapeFamily::shape_of_index(index), load]);
         let report = skill
-            .train(&mut runner, &task)
+            .train(runner.as_mut(), &task)
             .with_context(|| format!("rep {rep}, training task {n}"))?;
         tasks.push(report);
-        test_mse.push(mean(&skill.evaluate(&mut runner, test)?));
+        test_mse.push(mean(&skill.evaluate(runner.as_mut(), test)?));
     }
     Ok(RepResult {
         rep,
@@ -128,9 +142,9 @@ pub fn run_rep(rep: usize, config: &Fig7Config, test: &[Task]) -> anyhow::Result
 }
 
 /// Mean zero-feed-forward MSE over the test set.
-pub fn zero_ffwd_mse(test: &[Task]) -> anyhow::Result<f64> {
+pub fn zero_ffwd_mse(test: &[Task], runners: &RunnerFactory<'_>) -> anyhow::Result<f64> {
     let spec = arm2_spec(0);
-    let mut runner = Arm2Runner::new(Arm2Robot::default(), spec.dmp.clone());
+    let mut runner = runners();
     let zero = Theta::zeros(spec.dof, spec.dmp.params_per_dof());
     let mse: Result<Vec<f64>, _> = test
         .iter()
@@ -139,14 +153,24 @@ pub fn zero_ffwd_mse(test: &[Task]) -> anyhow::Result<f64> {
     Ok(mean(&mse?))
 }
 
-/// Runs every repetition, `threads` at a time; `progress` is called as each ends.
+/// Runs every repetition in process, `threads` at a time; `progress` is called as each ends.
 pub fn run(
     config: &Fig7Config,
     threads: usize,
     progress: &(dyn Fn(&RepResult) + Sync),
 ) -> anyhow::Result<Fig7Result> {
+    run_with(config, threads, in_process().as_ref(), progress)
+}
+
+/// Runs every repetition with runners from `runners`, `threads` at a time.
+pub fn run_with(
+    config: &Fig7Config,
+    threads: usize,
+    runners: &RunnerFactory<'_>,
+    progress: &(dyn Fn(&RepResult) + Sync),
+) -> anyhow::Result<Fig7Result> {
     let test = test_set();
-    let zero = zero_ffwd_mse(&test)?;
+    let zero = zero_ffwd_mse(&test, runners)?;
     let next = std::sync::atomic::AtomicUsize::new(0);
     let results = std::sync::Mutex::new(Vec::new());
     std::thread::scope(|s| {
@@ -156,7 +180,7 @@ pub fn run(
                 if rep >= config.reps {
                     break;
                 }
-                let result = run_rep(rep, config, &test);
+                let result = run_rep(rep, config, &test, runners);
                 if let Ok(r) = &result {
                     progress(r);
                 }

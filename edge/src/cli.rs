@@ -1,0 +1,95 @@
+//! The edge's `run` command line, shared by `skillmem-edge run` and the
+//! learner's `skillmem-learner edge-worker` (which spawns simulated edges for
+//! demos, experiments and tests with nothing but the learner built).
+
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+use skillmem_shared::msg::NodeId;
+use skillmem_transport::ZenohConfig;
+
+use crate::config::{EdgeConfig, PlantKind, RealtimeConfig};
+use crate::rt::pacing::Pacing;
+
+/// Pacing on the command line.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum PacingArg {
+    /// Wall clock, one tick per millisecond (robots).
+    Realtime,
+    /// As fast as the CPU allows (simulated plants).
+    Max,
+}
+
+/// Arguments of `run`.
+#[derive(Args, Clone, Debug)]
+pub struct RunArgs {
+    /// Edge configuration file (TOML, see deploy/edge.toml); flags override it.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Edge name (A–Z a–z 0–9 _ . -) [default: edge-1].
+    #[arg(long)]
+    pub id: Option<NodeId>,
+    /// Skill name [default: arm2].
+    #[arg(long)]
+    pub skill: Option<NodeId>,
+    /// Pacing [default: max, or the file's].
+    #[arg(long, value_enum)]
+    pub pacing: Option<PacingArg>,
+    /// zenoh endpoint to listen on (repeatable) [default: tcp/127.0.0.1:7451].
+    #[arg(long)]
+    pub listen: Vec<String>,
+    /// zenoh endpoint to connect to (repeatable) [default: tcp/127.0.0.1:7447].
+    #[arg(long)]
+    pub connect: Vec<String>,
+}
+
+impl RunArgs {
+    /// The configuration: the file (or the embedded default) with the flags applied.
+    pub fn resolve(self) -> anyhow::Result<EdgeConfig> {
+        let mut cfg = match &self.config {
+            Some(path) => EdgeConfig::load(path)?,
+            None => EdgeConfig {
+                id: NodeId::new("edge-1")?,
+                skill: NodeId::new("arm2")?,
+                plant: PlantKind::Arm2,
+                pacing: Pacing::Max,
+                realtime: RealtimeConfig::default(),
+                zenoh: ZenohConfig::loopback(7451, &[7447]),
+            },
+        };
+        if let Some(id) = self.id {
+            cfg.id = id;
+        }
+        if let Some(skill) = self.skill {
+            cfg.skill = skill;
+        }
+        if let Some(p) = self.pacing {
+            cfg.pacing = match p {
+                PacingArg::Realtime => Pacing::Realtime,
+                PacingArg::Max => Pacing::Max,
+            };
+        }
+        if !self.listen.is_empty() {
+            cfg.zenoh.listen = self.listen;
+        }
+        if !self.connect.is_empty() {
+            cfg.zenoh.connect = self.connect;
+        }
+        Ok(cfg)
+    }
+}
+
+/// Runs an edge from its arguments until SIGINT or SIGTERM.
+pub fn run_edge(args: RunArgs) -> anyhow::Result<()> {
+    let cfg = args.resolve()?;
+    let shutdown = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(signal, shutdown.clone())
+            .context("cannot install a signal handler")?;
+    }
+    tracing::info!(edge = %cfg.id, skill = %cfg.skill, pacing = ?cfg.pacing, "edge starting");
+    crate::node::run(cfg, shutdown)
+}

@@ -1,0 +1,226 @@
+//! The edge's configuration file (`skillmem-edge run --config edge.toml`).
+//!
+//! ```toml
+//! [edge]
+//! id = "edge-1"          # name in keys: A–Z a–z 0–9 _ . -
+//! skill = "arm2"
+//! plant = "arm2"         # the simulated compliant 2-DOF arm
+//! pacing = "realtime"    # or "max" (simulated plants, as fast as the CPU allows)
+//!
+//! [realtime]             # only used with pacing = "realtime"
+//! priority = 80          # SCHED_FIFO priority, 1–99
+//! lock_memory = true     # mlockall
+//!
+//! [zenoh]
+//! mode = "peer"
+//! listen = ["tcp/127.0.0.1:7451"]
+//! connect = ["tcp/127.0.0.1:7447"]
+//! ```
+//!
+//! Parsed into [`RawEdgeConfig`] (mirrors the file, unknown fields rejected),
+//! then validated into [`EdgeConfig`]; errors name the file and the field.
+
+use std::path::Path;
+
+use serde::Deserialize;
+use skillmem_shared::msg::NodeId;
+use skillmem_transport::ZenohConfig;
+use thiserror::Error;
+
+use crate::rt::pacing::Pacing;
+
+/// A configuration that could not be used.
+#[derive(Debug, Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("{path}: {source}")]
+    Read {
+        /// File.
+        path: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// TOML syntax or an unknown/mistyped field (the message has line and column).
+    #[error("{path}: {message}")]
+    Parse {
+        /// File.
+        path: String,
+        /// What the parser said.
+        message: String,
+    },
+    /// A field has an invalid value.
+    #[error("{path}: field `{field}`: {message}")]
+    Field {
+        /// File.
+        path: String,
+        /// Field.
+        field: &'static str,
+        /// Why.
+        message: String,
+    },
+}
+
+/// The plant an edge drives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PlantKind {
+    /// The simulated compliant 2-DOF arm.
+    Arm2,
+}
+
+/// `[edge]` as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawEdge {
+    /// Edge name.
+    pub id: String,
+    /// Skill name.
+    #[serde(default = "default_skill")]
+    pub skill: String,
+    /// Plant.
+    #[serde(default = "default_plant")]
+    pub plant: PlantKind,
+    /// Pacing.
+    #[serde(default = "default_pacing")]
+    pub pacing: Pacing,
+}
+
+/// `[realtime]` as written.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RealtimeConfig {
+    /// SCHED_FIFO priority 1–99.
+    #[serde(default = "default_priority")]
+    pub priority: u8,
+    /// mlockall.
+    #[serde(default = "default_true")]
+    pub lock_memory: bool,
+}
+
+impl Default for RealtimeConfig {
+    fn default() -> Self {
+        Self {
+            priority: default_priority(),
+            lock_memory: true,
+        }
+    }
+}
+
+/// The file as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawEdgeConfig {
+    /// `[edge]`.
+    pub edge: RawEdge,
+    /// `[realtime]`.
+    #[serde(default)]
+    pub realtime: RealtimeConfig,
+    /// `[zenoh]`.
+    pub zenoh: ZenohConfig,
+}
+
+fn default_skill() -> String {
+    "arm2".into()
+}
+fn default_plant() -> PlantKind {
+    PlantKind::Arm2
+}
+fn default_pacing() -> Pacing {
+    Pacing::Max
+}
+fn default_priority() -> u8 {
+    80
+}
+fn default_true() -> bool {
+    true
+}
+
+/// A validated edge configuration.
+#[derive(Clone, Debug)]
+pub struct EdgeConfig {
+    /// Edge name.
+    pub id: NodeId,
+    /// Skill name.
+    pub skill: NodeId,
+    /// Plant.
+    pub plant: PlantKind,
+    /// Pacing.
+    pub pacing: Pacing,
+    /// Real-time scheduling requests.
+    pub realtime: RealtimeConfig,
+    /// zenoh.
+    pub zenoh: ZenohConfig,
+}
+
+impl EdgeConfig {
+    /// Validates a parsed file; `path` names it in errors.
+    pub fn validate(raw: RawEdgeConfig, path: &str) -> Result<Self, ConfigError> {
+        let field = |field, message: String| ConfigError::Field {
+            path: path.to_string(),
+            field,
+            message,
+        };
+        let id = NodeId::new(&raw.edge.id).map_err(|e| field("edge.id", e.to_string()))?;
+        let skill = NodeId::new(&raw.edge.skill).map_err(|e| field("edge.skill", e.to_string()))?;
+        if !(1..=99).contains(&raw.realtime.priority) {
+            return Err(field(
+                "realtime.priority",
+                format!("{} is not in 1–99", raw.realtime.priority),
+            ));
+        }
+        Ok(Self {
+            id,
+            skill,
+            plant: raw.edge.plant,
+            pacing: raw.edge.pacing,
+            realtime: raw.realtime,
+            zenoh: raw.zenoh,
+        })
+    }
+
+    /// Parses and validates TOML text.
+    pub fn from_toml(text: &str, path: &str) -> Result<Self, ConfigError> {
+        let raw: RawEdgeConfig = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            path: path.to_string(),
+            message: e.to_string(),
+        })?;
+        Self::validate(raw, path)
+    }
+
+    /// Reads, parses and validates a file.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+            path: shown.clone(),
+            source,
+        })?;
+        Self::from_toml(&text, &shown)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_name_the_field_or_the_line() {
+        let ok = "[edge]\nid = \"e1\"\n[zenoh]\nlisten = [\"tcp/127.0.0.1:7451\"]\n";
+        let c = EdgeConfig::from_toml(ok, "edge.toml").expect("valid");
+        assert_eq!((c.id.as_str(), c.pacing), ("e1", Pacing::Max));
+        let e = EdgeConfig::from_toml("[edge]\nid = \"a/b\"\n[zenoh]\n", "edge.toml")
+            .expect_err("bad id");
+        assert!(e.to_string().contains("edge.id"), "{e}");
+        let e = EdgeConfig::from_toml("[edge]\nid = \"e\"\nspeed = 3\n[zenoh]\n", "edge.toml")
+            .expect_err("unknown");
+        assert!(
+            e.to_string().contains("speed") && e.to_string().contains("line"),
+            "{e}"
+        );
+        let e = EdgeConfig::from_toml(
+            "[edge]\nid = \"e\"\n[realtime]\npriority = 0\n[zenoh]\n",
+            "x.toml",
+        )
+        .expect_err("prio");
+        assert!(e.to_string().contains("realtime.priority"), "{e}");
+    }
+}

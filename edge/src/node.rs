@@ -1,0 +1,377 @@
+//! The edge process: the comms thread around the control thread.
+//!
+//! The comms thread owns the zenoh session ([`skillmem_transport::Node`]) and
+//! everything that allocates: it turns a [`RolloutCommand`] (τ, θ) into a
+//! fully built [`Job`] (reference from the robot model, θ decoded at the
+//! control rate), hands it to the control thread, and publishes the finished
+//! record as a [`RolloutReport`]. It also keeps the local copy of the skill
+//! memory (model versions from the learner; the latest one queried at start
+//! for a late joiner), answers `exec` queries by running PS(τ) from that copy
+//! (so an edge works while the learner is away), answers the JSON status
+//! query, and publishes loop telemetry once a second.
+//!
+//! Declarations: liveliness `alive/edge/<id>`, subscriber `edge/<id>/cmd` and
+//! `model`, publisher `edge/<id>/record` (reliable) and `edge/<id>/telemetry`
+//! (drop), queryables `edge/<id>/exec` and `status/<id>` (see
+//! [`skillmem_shared::keys`]).
+
+use std::borrow::Cow;
+use std::collections::{HashMap, VecDeque};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use skillmem_shared::dmp::{MapCache, Theta};
+use skillmem_shared::keys;
+use skillmem_shared::model::ElmModel;
+use skillmem_shared::msg::{
+    EdgeStatus, ExecRequest, NodeId, RolloutCommand, RolloutId, RolloutOutcome, RolloutReport,
+};
+use skillmem_shared::task::Task;
+use skillmem_shared::wire::{self, WireError};
+use skillmem_transport::{Node, Qos, Responder};
+
+use crate::config::EdgeConfig;
+use crate::control::pid::Pid;
+use crate::link::{link, CommsEnd, Counters, Job, JobTag};
+use crate::robot::arm2::Arm2Robot;
+use crate::rollout::RolloutRun;
+use crate::rt::control_loop::ControlLoop;
+use crate::rt::pacing::Pacing;
+use crate::rt::scheduling::request_realtime;
+use crate::rt::station::{Arm2Setup, Arm2Station};
+use crate::timing::TimingStats;
+use crate::trajectory::JointTrajectory;
+
+enum Event {
+    Command(Result<RolloutCommand, WireError>),
+    Model(Result<ElmModel, WireError>),
+    Exec(Result<ExecRequest, WireError>, Responder<RolloutReport>),
+}
+
+/// How long the comms thread waits for an event while a rollout plays.
+const BUSY_POLL: Duration = Duration::from_micros(250);
+/// … and while idle.
+const IDLE_POLL: Duration = Duration::from_millis(5);
+
+/// Runs an edge until `shutdown` is set. Blocks the calling thread.
+pub fn run(config: EdgeConfig, shutdown: Arc<AtomicBool>) -> anyhow::Result<()> {
+    let node = Node::open(&config.zenoh).context("cannot open the zenoh session")?;
+    let robot = Arm2Robot::default();
+    let (skill, id) = (config.skill.clone(), config.id.clone());
+
+    // The control thread.
+    let (rt_end, comms) = link::<Arm2Setup>(16_384);
+    let counters = comms.counters.clone();
+    let station = Arm2Station::new(
+        robot.params,
+        Pid::new(robot.gains.to_vec(), robot.params.step_s),
+    );
+    let (pacing, realtime) = (config.pacing, config.realtime);
+    let period = Duration::from_secs_f64(robot.params.step_s);
+    let (sched_tx, sched_rx) = mpsc::channel();
+    let control = std::thread::Builder::new()
+        .name(format!("rt-{id}"))
+        .spawn(move || {
+            let sched = match pacing {
+                Pacing::Realtime => request_realtime(realtime.priority, realtime.lock_memory),
+                Pacing::Max => "max pacing: normal scheduling".to_string(),
+            };
+            let _ = sched_tx.send(sched);
+            ControlLoop::new(station, rt_end).run(pacing, period);
+        })
+        .context("cannot start the control thread")?;
+    let scheduling = sched_rx.recv().unwrap_or_else(|_| "unknown".into());
+    tracing::info!(edge = %id, pacing = ?pacing, "control thread: {scheduling}");
+
+    let status = Arc::new(Mutex::new(EdgeStatus {
+        edge: id.to_string(),
+        skill: skill.to_string(),
+        plant: "arm2 (simulated)".into(),
+        model_version: 0,
+        rollouts: 0,
+        state: "idle".into(),
+        scheduling: format!("{pacing:?}: {scheduling}").to_lowercase(),
+        timing: Default::default(),
+    }));
+
+    let (tx, rx) = mpsc::channel::<Event>();
+    let records = node.publisher(&keys::rollout_report(&skill, &id), Qos::Reliable)?;
+    let telemetry = node.publisher(&keys::telemetry(&skill, &id), Qos::Telemetry)?;
+    let _cmd = {
+        let tx = tx.clone();
+        node.subscribe(&keys::rollout_command(&skill, &id), move |m| {
+            let _ = tx.send(Event::Command(m));
+        })?
+    };
+    let _model = {
+        let tx = tx.clone();
+        node.subscribe(&keys::model(&skill), move |m| {
+            let _ = tx.send(Event::Model(m));
+        })?
+    };
+    let _exec = {
+        let tx = tx.clone();
+        node.serve(&keys::exec(&skill, &id), move |req, responder| {
+            let _ = tx.send(Event::Exec(req, responder));
+        })?
+    };
+    let _status = {
+        let status = status.clone();
+        node.serve_json(&keys::status(&skill, &id), move || {
+            let s = status.lock().map(|s| s.clone()).ok();
+            s.and_then(|s| wire::to_json(&s).ok()).unwrap_or_default()
+        })?
+    };
+    let _token = node.token(&keys::alive_edge(&skill, &id))?;
+
+    let mut comms_side = Comms {
+        id: id.clone(),
+        robot,
+        comms,
+        maps: HashMap::new(),
+        references: HashMap::new(),
+        pending: VecDeque::new(),
+        exec_waiting: HashMap::new(),
+        next_exec: 1,
+        model: None,
+        timing: TimingStats::new(1000),
+    };
+    // A late joiner asks for the latest model (bounded; the learner also
+    // republishes when it sees a new edge).
+    if let Ok(replies) = node.query(&keys::model_latest(&skill), &(), Duration::from_millis(300)) {
+        for m in replies.into_iter().flatten() {
+            comms_side.on_model(m);
+        }
+    }
+
+    let mut last_telemetry = Instant::now();
+    while !shutdown.load(Ordering::Relaxed) {
+        let busy = counters.busy.load(Ordering::Relaxed) || !comms_side.pending.is_empty();
+        match rx.recv_timeout(if busy { BUSY_POLL } else { IDLE_POLL }) {
+            Ok(Event::Command(Ok(cmd))) => comms_side.on_command(cmd, &records),
+            Ok(Event::Command(Err(e))) => tracing::warn!("undecodable rollout command: {e}"),
+            Ok(Event::Model(Ok(m))) => comms_side.on_model(m),
+            Ok(Event::Model(Err(e))) => tracing::warn!("undecodable model: {e}"),
+            Ok(Event::Exec(Ok(req), responder)) => comms_side.on_exec(req, responder),
+            Ok(Event::Exec(Err(e), responder)) => {
+                let _ = responder.reply_err(&format!("bad exec request: {e}"));
+            }
+            Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => break,
+        }
+        comms_side.pump(&records);
+        if last_telemetry.elapsed() >= Duration::from_secs(1) {
+            last_telemetry = Instant::now();
+            let timing = comms_side.timing.snapshot(&counters);
+            let _ = telemetry.put(&timing);
+            if let Ok(mut s) = status.lock() {
+                s.timing = timing;
+                s.rollouts = Counters::get(&counters.rollouts);
+                s.model_version = comms_side.model.as_ref().map_or(0, |m| m.version);
+                s.state = if busy { "busy".into() } else { "idle".into() };
+            }
+        }
+    }
+    counters.stop.store(true, Ordering::Relaxed);
+    let _ = control.join();
+    drop((_cmd, _model, _exec, _status, _token));
+    let _ = node.close();
+    Ok(())
+}
+
+/// The comms thread's state.
+struct Comms {
+    id: NodeId,
+    robot: Arm2Robot,
+    comms: CommsEnd<Arm2Setup>,
+    maps: HashMap<u64, MapCache>,
+    references: HashMap<u64, JointTrajectory>,
+    pending: VecDeque<Job<Arm2Setup>>,
+    exec_waiting: HashMap<u64, Responder<RolloutReport>>,
+    next_exec: u64,
+    model: Option<ElmModel>,
+    timing: TimingStats,
+}
+
+impl Comms {
+    fn build(
+        &mut self,
+        tag: JobTag,
+        task: &Task,
+        theta: &Theta,
+        dmp: &skillmem_shared::dmp::DmpConfig,
+        version: u64,
+    ) -> Result<Job<Arm2Setup>, String> {
+        Arm2Robot::task_space()
+            .validate(task)
+            .map_err(|e| e.to_string())?;
+        if theta.dof() != 2 || theta.per_dof() != dmp.params_per_dof() {
+            return Err(format!(
+                "θ is {} × {}, this edge needs 2 × {}",
+                theta.dof(),
+                theta.per_dof(),
+                dmp.params_per_dof()
+            ));
+        }
+        let (shape, load) = (task.0[0], task.0[1]);
+        let key = shape.to_bits();
+        if !self.references.contains_key(&key) {
+            let r = self.robot.reference(shape).map_err(|e| e.to_string())?;
+            if self.references.len() > 256 {
+                self.references.clear();
+            }
+            self.references.insert(key, r);
+        }
+        let reference = self
+            .references
+            .get(&key)
+            .cloned()
+            .ok_or("reference cache")?;
+        // One map cache per DMP configuration (hash of its parameters).
+        let dmp_key = dmp.k_s.to_bits()
+            ^ (dmp.basis as u64).rotate_left(32)
+            ^ dmp.width_per_spacing.to_bits().rotate_left(7)
+            ^ dmp.fit_ridge.to_bits().rotate_left(13);
+        let maps = self
+            .maps
+            .entry(dmp_key)
+            .or_insert_with(|| MapCache::new(dmp.clone()));
+        let map = maps
+            .get(self.robot.control_samples(), self.robot.control_period_s())
+            .map_err(|e| e.to_string())?;
+        let u_ffwd = map.decode(theta);
+        let run = RolloutRun::for_dof(
+            2,
+            2,
+            Cow::Owned(reference),
+            Cow::Owned(u_ffwd),
+            self.robot.timing.substeps,
+        )
+        .map_err(|e| e.to_string())?;
+        Ok(Job {
+            tag,
+            setup: Arm2Setup { load_kg: load },
+            run,
+            model_version: version,
+        })
+    }
+
+    fn on_command(
+        &mut self,
+        cmd: RolloutCommand,
+        records: &skillmem_transport::Publisher<RolloutReport>,
+    ) {
+        let version = self.model.as_ref().map_or(0, |m| m.version);
+        match self.build(
+            JobTag::Command(cmd.id),
+            &cmd.task,
+            &cmd.theta,
+            &cmd.dmp,
+            version,
+        ) {
+            Ok(job) => self.pending.push_back(job),
+            Err(reason) => {
+                let report = self.report(cmd.id, version, RolloutOutcome::Failed(reason));
+                let _ = records.put(&report);
+            }
+        }
+    }
+
+    fn on_model(&mut self, model: ElmModel) {
+        if self
+            .model
+            .as_ref()
+            .is_none_or(|m| model.version > m.version)
+        {
+            tracing::debug!(edge = %self.id, version = model.version, "model update");
+            self.model = Some(model);
+        }
+    }
+
+    fn on_exec(&mut self, req: ExecRequest, responder: Responder<RolloutReport>) {
+        let Some(model) = self.model.clone() else {
+            let _ = responder.reply_err("this edge has no model yet");
+            return;
+        };
+        let theta = match model.predict(&req.task) {
+            Ok(t) => t,
+            Err(e) => {
+                let _ = responder.reply_err(&e.to_string());
+                return;
+            }
+        };
+        let n = self.next_exec;
+        self.next_exec += 1;
+        match self.build(
+            JobTag::Exec(n),
+            &req.task,
+            &theta,
+            &model.dmp,
+            model.version,
+        ) {
+            Ok(job) => {
+                self.exec_waiting.insert(n, responder);
+                self.pending.push_back(job);
+            }
+            Err(reason) => {
+                let _ = responder.reply_err(&reason);
+            }
+        }
+    }
+
+    /// Moves jobs to the control thread, reports finished ones, drains timing samples.
+    fn pump(&mut self, records: &skillmem_transport::Publisher<RolloutReport>) {
+        while let Some(job) = self.pending.pop_front() {
+            match self.comms.jobs.push(job) {
+                Ok(()) => {}
+                Err(rtrb::PushError::Full(job)) => {
+                    self.pending.push_front(job);
+                    break;
+                }
+            }
+        }
+        while let Ok(job) = self.comms.done.pop() {
+            let Job {
+                tag,
+                run,
+                model_version,
+                ..
+            } = job;
+            let record = run.into_record();
+            match tag {
+                JobTag::Command(id) => {
+                    let report = self.report(id, model_version, RolloutOutcome::Done(record));
+                    if let Err(e) = records.put(&report) {
+                        tracing::warn!("cannot publish a record: {e}");
+                    }
+                }
+                JobTag::Exec(n) => {
+                    let report = self.report(
+                        RolloutId { session: 0, seq: n },
+                        model_version,
+                        RolloutOutcome::Done(record),
+                    );
+                    if let Some(responder) = self.exec_waiting.remove(&n) {
+                        let _ = responder.reply(&report);
+                    }
+                }
+            }
+        }
+        while let Ok(s) = self.comms.samples.pop() {
+            self.timing.record(s);
+        }
+    }
+
+    fn report(&self, id: RolloutId, model_version: u64, outcome: RolloutOutcome) -> RolloutReport {
+        RolloutReport {
+            id,
+            edge: self.id.clone(),
+            model_version,
+            outcome,
+            timing: self.timing.snapshot(&self.comms.counters),
+        }
+    }
+}

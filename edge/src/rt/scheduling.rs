@@ -1,0 +1,39 @@
+//! Real-time scheduling for the control thread, where the process may have it.
+//!
+//! `SCHED_FIFO` at the configured priority (needs `CAP_SYS_NICE` or an
+//! `rtprio` limit) and `mlockall(MCL_CURRENT | MCL_FUTURE)` (needs
+//! `CAP_IPC_LOCK` or a `memlock` limit). Each is tried; the result is a
+//! sentence for the log and the status reply, never an error: a simulated
+//! plant runs without them.
+
+use nix::sys::mman::{mlockall, MlockAllFlags};
+use thread_priority::{
+    set_thread_priority_and_policy, thread_native_id, RealtimeThreadSchedulePolicy, ThreadPriority,
+    ThreadPriorityValue, ThreadSchedulePolicy,
+};
+
+/// Asks for SCHED_FIFO at `priority` (1–99) on the calling thread and, if
+/// `lock_memory`, locks the process's memory. Returns what was obtained.
+#[must_use]
+pub fn request_realtime(priority: u8, lock_memory: bool) -> String {
+    let fifo = match ThreadPriorityValue::try_from(priority.clamp(1, 99)) {
+        Ok(value) => match set_thread_priority_and_policy(
+            thread_native_id(),
+            ThreadPriority::Crossplatform(value),
+            ThreadSchedulePolicy::Realtime(RealtimeThreadSchedulePolicy::Fifo),
+        ) {
+            Ok(()) => format!("SCHED_FIFO priority {priority}"),
+            Err(e) => format!("SCHED_FIFO refused ({e:?}), normal scheduling"),
+        },
+        Err(e) => format!("SCHED_FIFO priority {priority} invalid ({e}), normal scheduling"),
+    };
+    let memory = if !lock_memory {
+        "memory not locked (not requested)".to_string()
+    } else {
+        match mlockall(MlockAllFlags::MCL_CURRENT | MlockAllFlags::MCL_FUTURE) {
+            Ok(()) => "memory locked".to_string(),
+            Err(e) => format!("mlockall refused ({e}), memory not locked"),
+        }
+    };
+    format!("{fifo}; {memory}")
+}

@@ -1,0 +1,301 @@
+//! The learner's link to its edges.
+//!
+//! Commands go to `edge/<id>/cmd` (one reliable publisher per edge, declared
+//! on first use and waited on until the edge's subscriber is known, so that
+//! the first command is not lost); every edge's reports arrive on one
+//! subscriber (`edge/*/record`) and are routed by [`RolloutId`] to the thread
+//! that waits for them. Live edges come from liveliness tokens.
+
+use std::collections::{BTreeSet, HashMap};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc;
+use std::sync::{Arc, Condvar, Mutex, PoisonError};
+use std::time::{Duration, Instant};
+
+use skillmem_shared::dmp::{DmpConfig, Theta};
+use skillmem_shared::keys;
+use skillmem_shared::msg::{NodeId, RolloutCommand, RolloutId, RolloutOutcome, RolloutReport};
+use skillmem_shared::rollout::RolloutRecord;
+use skillmem_shared::task::Task;
+use skillmem_transport::{Handle, Node, Publisher, Qos, TransportError};
+use thiserror::Error;
+
+use crate::runner::{RolloutRunner, RunnerError};
+
+/// Why a remote rollout failed.
+#[derive(Debug, Error)]
+pub enum RemoteError {
+    /// The transport failed.
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    /// The edge did not answer in time.
+    #[error("edge {edge} did not report rollout {seq} within {timeout_s} s")]
+    Timeout {
+        /// Edge.
+        edge: NodeId,
+        /// Rollout sequence number.
+        seq: u64,
+        /// Timeout.
+        timeout_s: f64,
+    },
+    /// The edge could not run it.
+    #[error("edge {edge} refused the rollout: {reason}")]
+    Refused {
+        /// Edge.
+        edge: NodeId,
+        /// Its reason.
+        reason: String,
+    },
+    /// No subscriber for the edge's commands.
+    #[error("edge {0} is not listening for commands")]
+    NotListening(NodeId),
+}
+
+#[derive(Default)]
+struct Shared {
+    waiting: Mutex<HashMap<RolloutId, mpsc::Sender<RolloutReport>>>,
+    live: Mutex<BTreeSet<NodeId>>,
+    changed: Condvar,
+    rollouts: Mutex<HashMap<NodeId, u64>>,
+    joined: Mutex<Vec<NodeId>>,
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// The learner's link to every edge of one skill.
+pub struct EdgeLink {
+    node: Arc<Node>,
+    skill: NodeId,
+    session: u64,
+    seq: AtomicU64,
+    shared: Arc<Shared>,
+    publishers: Mutex<HashMap<NodeId, Arc<Publisher<RolloutCommand>>>>,
+    timeout: Duration,
+    _handles: Vec<Handle>,
+}
+
+impl EdgeLink {
+    /// Subscribes to reports and edge liveliness. `timeout` bounds each rollout.
+    pub fn new(
+        node: Arc<Node>,
+        skill: NodeId,
+        timeout: Duration,
+    ) -> Result<Arc<Self>, TransportError> {
+        let shared = Arc::new(Shared::default());
+        let reports = {
+            let shared = shared.clone();
+            node.subscribe(&keys::all_rollout_reports(&skill), move |m| match m {
+                Ok(report) => {
+                    if let Some(tx) = lock(&shared.waiting).remove(&report.id) {
+                        let _ = tx.send(report);
+                    }
+                }
+                Err(e) => tracing::warn!("undecodable rollout report: {e}"),
+            })?
+        };
+        let alive = {
+            let shared = shared.clone();
+            node.watch_liveliness(&keys::alive_edges(&skill), move |edge, alive| {
+                let mut live = lock(&shared.live);
+                if alive {
+                    if live.insert(edge.clone()) {
+                        lock(&shared.joined).push(edge);
+                    }
+                } else {
+                    live.remove(&edge);
+                }
+                shared.changed.notify_all();
+            })?
+        };
+        let session = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(1, |d| d.as_nanos() as u64 ^ u64::from(std::process::id()));
+        Ok(Arc::new(Self {
+            node,
+            skill,
+            session,
+            seq: AtomicU64::new(1),
+            shared,
+            publishers: Mutex::new(HashMap::new()),
+            timeout,
+            _handles: vec![reports, alive],
+        }))
+    }
+
+    /// The zenoh node.
+    #[must_use]
+    pub fn node(&self) -> &Arc<Node> {
+        &self.node
+    }
+
+    /// Edges alive now.
+    #[must_use]
+    pub fn live(&self) -> Vec<NodeId> {
+        lock(&self.shared.live).iter().cloned().collect()
+    }
+
+    /// Edges that joined since the last call (for republishing the model).
+    #[must_use]
+    pub fn take_joined(&self) -> Vec<NodeId> {
+        std::mem::take(&mut *lock(&self.shared.joined))
+    }
+
+    /// Rollouts each edge has reported.
+    #[must_use]
+    pub fn rollouts_per_edge(&self) -> HashMap<NodeId, u64> {
+        lock(&self.shared.rollouts).clone()
+    }
+
+    /// Waits until at least `n` edges are alive, at most `timeout`.
+    pub fn wait_for_edges(&self, n: usize, timeout: Duration) -> Vec<NodeId> {
+        let deadline = Instant::now() + timeout;
+        let mut live = lock(&self.shared.live);
+        while live.len() < n {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                break;
+            }
+            live = self
+                .shared
+                .changed
+                .wait_timeout(live, left)
+                .unwrap_or_else(PoisonError::into_inner)
+                .0;
+        }
+        live.iter().cloned().collect()
+    }
+
+    fn publisher(&self, edge: &NodeId) -> Result<Arc<Publisher<RolloutCommand>>, RemoteError> {
+        if let Some(p) = lock(&self.publishers).get(edge) {
+            return Ok(p.clone());
+        }
+        let p = Arc::new(
+            self.node
+                .publisher(&keys::rollout_command(&self.skill, edge), Qos::Reliable)?,
+        );
+        // A put before the edge's subscriber is known would be lost.
+        if !p.wait_matching(Duration::from_secs(10))? {
+            return Err(RemoteError::NotListening(edge.clone()));
+        }
+        lock(&self.publishers).insert(edge.clone(), p.clone());
+        Ok(p)
+    }
+
+    /// Runs τ with θ on `edge` and waits for the record.
+    pub fn rollout(
+        &self,
+        edge: &NodeId,
+        task: &Task,
+        theta: &Theta,
+        dmp: &DmpConfig,
+    ) -> Result<RolloutRecord, RemoteError> {
+        let publisher = self.publisher(edge)?;
+        let id = RolloutId {
+            session: self.session,
+            seq: self.seq.fetch_add(1, Ordering::Relaxed),
+        };
+        let (tx, rx) = mpsc::channel();
+        lock(&self.shared.waiting).insert(id, tx);
+        let cmd = RolloutCommand {
+            id,
+            task: task.clone(),
+            theta: theta.clone(),
+            dmp: dmp.clone(),
+        };
+        if let Err(e) = publisher.put(&cmd) {
+            lock(&self.shared.waiting).remove(&id);
+            return Err(e.into());
+        }
+        let report = rx.recv_timeout(self.timeout).map_err(|_| {
+            lock(&self.shared.waiting).remove(&id);
+            RemoteError::Timeout {
+                edge: edge.clone(),
+                seq: id.seq,
+                timeout_s: self.timeout.as_secs_f64(),
+            }
+        })?;
+        *lock(&self.shared.rollouts).entry(edge.clone()).or_insert(0) += 1;
+        match report.outcome {
+            RolloutOutcome::Done(record) => Ok(record),
+            RolloutOutcome::Failed(reason) => Err(RemoteError::Refused {
+                edge: edge.clone(),
+                reason,
+            }),
+        }
+    }
+}
+
+/// The rollout runner of one edge.
+pub struct RemoteRunner {
+    /// The link.
+    pub link: Arc<EdgeLink>,
+    /// The edge.
+    pub edge: NodeId,
+    /// The skill's DMP (sent with each θ).
+    pub dmp: DmpConfig,
+}
+
+impl RolloutRunner for RemoteRunner {
+    fn rollout(&mut self, task: &Task, theta: &Theta) -> Result<RolloutRecord, RunnerError> {
+        self.link
+            .rollout(&self.edge, task, theta, &self.dmp)
+            .map_err(|e| RunnerError(Box::new(e)))
+    }
+}
+
+/// Idle edges shared by several runners.
+pub struct EdgePool {
+    idle: Mutex<Vec<NodeId>>,
+    freed: Condvar,
+}
+
+impl EdgePool {
+    /// A pool of `edges`, all idle.
+    #[must_use]
+    pub fn new(edges: Vec<NodeId>) -> Arc<Self> {
+        Arc::new(Self {
+            idle: Mutex::new(edges),
+            freed: Condvar::new(),
+        })
+    }
+
+    fn take(&self) -> NodeId {
+        let mut idle = lock(&self.idle);
+        loop {
+            if let Some(e) = idle.pop() {
+                return e;
+            }
+            idle = self
+                .freed
+                .wait(idle)
+                .unwrap_or_else(PoisonError::into_inner);
+        }
+    }
+
+    fn give(&self, edge: NodeId) {
+        lock(&self.idle).push(edge);
+        self.freed.notify_one();
+    }
+}
+
+/// A runner that sends each rollout to whichever edge of a pool is idle
+/// (deterministic plants: the same record whichever edge runs it).
+pub struct PooledRunner {
+    /// The link.
+    pub link: Arc<EdgeLink>,
+    /// The pool.
+    pub pool: Arc<EdgePool>,
+    /// The skill's DMP.
+    pub dmp: DmpConfig,
+}
+
+impl RolloutRunner for PooledRunner {
+    fn rollout(&mut self, task: &Task, theta: &Theta) -> Result<RolloutRecord, RunnerError> {
+        let edge = self.pool.take();
+        let result = self.link.rollout(&edge, task, theta, &self.dmp);
+        self.pool.give(edge);
+        result.map_err(|e| RunnerError(Box::new(e)))
+    }
+}

@@ -1,0 +1,154 @@
+//! One skill memory shared by every edge.
+//!
+//! Declares: liveliness `alive/learner/<id>`; publisher `model` (reliable);
+//! queryables `model/latest` (the current [`ElmModel`], for edges that join
+//! late), `predict` (θ = PS(τ)) and `status/<id>` (JSON [`LearnerStatus`]).
+//! Every consolidation publishes the new version; an edge that joins gets the
+//! current version published again ([`LearnerService::greet_new_edges`]),
+//! besides querying `model/latest` itself at start.
+
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::Duration;
+
+use skillmem_shared::keys;
+use skillmem_shared::model::ElmModel;
+use skillmem_shared::msg::{LearnerStatus, NodeId};
+use skillmem_shared::wire;
+use skillmem_transport::{Handle, Node, Publisher, Qos};
+
+use super::edges::EdgeLink;
+use crate::skill::{Skill, SkillSpec};
+
+/// The learner service of one skill.
+pub struct LearnerService {
+    link: Arc<EdgeLink>,
+    skill: Arc<Mutex<Skill>>,
+    latest: Arc<Mutex<ElmModel>>,
+    models: Publisher<ElmModel>,
+    _handles: Vec<Handle>,
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+impl LearnerService {
+    /// Starts the service for `spec` on `node`; rollouts time out after `timeout`.
+    pub fn start(
+        node: Arc<Node>,
+        spec: SkillSpec,
+        id: NodeId,
+        timeout: Duration,
+    ) -> anyhow::Result<Self> {
+        let skill_name = NodeId::new(&spec.name)?;
+        let dmp = spec.dmp.clone();
+        let skill = Skill::new(spec)?;
+        let latest = Arc::new(Mutex::new(skill.memory().snapshot(&dmp)));
+        let skill = Arc::new(Mutex::new(skill));
+        let link = EdgeLink::new(node.clone(), skill_name.clone(), timeout)?;
+        let models = node.publisher(&keys::model(&skill_name), Qos::Reliable)?;
+        let mut handles = Vec::new();
+        {
+            let latest = latest.clone();
+            handles.push(node.serve(
+                &keys::model_latest(&skill_name),
+                move |_req, responder| {
+                    let m = lock(&latest).clone();
+                    let _ = responder.reply(&m);
+                },
+            )?);
+        }
+        {
+            let skill = skill.clone();
+            handles.push(
+                node.serve(&keys::predict(&skill_name), move |req, responder| {
+                    let answer = req.map_err(|e| e.to_string()).and_then(|r| {
+                        lock(&skill)
+                            .memory()
+                            .predict(&r.task)
+                            .map_err(|e| e.to_string())
+                    });
+                    let _ = match answer {
+                        Ok(theta) => responder.reply(&theta),
+                        Err(e) => responder.reply_err(&e),
+                    };
+                })?,
+            );
+        }
+        {
+            let (latest, link2, name, sid) = (
+                latest.clone(),
+                Arc::downgrade(&link),
+                skill_name.to_string(),
+                id.to_string(),
+            );
+            handles.push(node.serve_json(&keys::status(&skill_name, &id), move || {
+                let m = lock(&latest);
+                let status = LearnerStatus {
+                    learner: sid.clone(),
+                    skill: name.clone(),
+                    model_version: m.version,
+                    samples: m.samples,
+                    edges: link2
+                        .upgrade()
+                        .map(|l| l.live().iter().map(ToString::to_string).collect())
+                        .unwrap_or_default(),
+                };
+                wire::to_json(&status).unwrap_or_default()
+            })?);
+        }
+        handles.push(node.token(&keys::alive_learner(&skill_name, &id))?);
+        Ok(Self {
+            link,
+            skill,
+            latest,
+            models,
+            _handles: handles,
+        })
+    }
+
+    /// The link to the edges.
+    #[must_use]
+    pub fn link(&self) -> &Arc<EdgeLink> {
+        &self.link
+    }
+
+    /// The skill (memory, settings, delays).
+    #[must_use]
+    pub fn skill(&self) -> &Arc<Mutex<Skill>> {
+        &self.skill
+    }
+
+    /// The current model version.
+    #[must_use]
+    pub fn latest(&self) -> ElmModel {
+        lock(&self.latest).clone()
+    }
+
+    /// Records and publishes a new model version.
+    pub fn publish(&self, model: ElmModel) {
+        {
+            let mut latest = lock(&self.latest);
+            if model.version < latest.version {
+                return;
+            }
+            *latest = model.clone();
+        }
+        if let Err(e) = self.models.put(&model) {
+            tracing::warn!("cannot publish model version {}: {e}", model.version);
+        }
+    }
+
+    /// Publishes the current version again if edges joined since the last call.
+    pub fn greet_new_edges(&self) {
+        let joined = self.link.take_joined();
+        if !joined.is_empty() {
+            // Give the new edges' model subscribers a moment to be known.
+            let _ = self.models.wait_matching(Duration::from_secs(2));
+            let m = self.latest();
+            if let Err(e) = self.models.put(&m) {
+                tracing::warn!("cannot publish model to new edges: {e}");
+            }
+        }
+    }
+}

@@ -1,0 +1,147 @@
+//! A training session: each live edge gets its own training task.
+//!
+//! One worker thread per edge takes the next task, gets θ₀ = PS(τ) and the
+//! delay prior from the shared skill (locked briefly), iterates ILC with its
+//! edge ([`crate::optimize::optimize`] through a
+//! [`super::edges::RemoteRunner`]), then consolidates (τ, θ*) into the shared
+//! memory (locked briefly, so consolidations are serialised) and publishes the
+//! new model version to every edge. A task started while another is being
+//! learnt begins from the model version current at its start.
+
+use std::collections::VecDeque;
+use std::sync::{Mutex, PoisonError};
+
+use anyhow::Context;
+use skillmem_shared::dmp::{MapCache, Theta};
+use skillmem_shared::model::ElmModel;
+use skillmem_shared::msg::NodeId;
+use skillmem_shared::task::Task;
+
+use super::edges::{EdgeLink, RemoteRunner};
+use super::learner::LearnerService;
+use crate::optimize::optimize;
+use crate::runner::RolloutRunner;
+use crate::skill::TaskReport;
+
+/// What a session produced.
+#[derive(Clone, Debug, Default)]
+pub struct SessionResult {
+    /// Each task's report with the edge that learnt it, in consolidation order.
+    pub reports: Vec<(NodeId, TaskReport)>,
+    /// The model after each consolidation (`snapshots[n − 1]` has version n of this session).
+    pub snapshots: Vec<ElmModel>,
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// Learns `tasks` with `edges`; `progress` is called after each consolidation.
+pub fn train(
+    service: &LearnerService,
+    tasks: Vec<Task>,
+    edges: &[NodeId],
+    progress: &(dyn Fn(&NodeId, &TaskReport) + Sync),
+) -> anyhow::Result<SessionResult> {
+    anyhow::ensure!(!edges.is_empty(), "no edge to train with");
+    let queue = Mutex::new(tasks.into_iter().collect::<VecDeque<_>>());
+    let result = Mutex::new(SessionResult::default());
+    let (ilc, dmp) = {
+        let s = lock(service.skill());
+        (s.spec().ilc.clone(), s.spec().dmp.clone())
+    };
+    std::thread::scope(|scope| {
+        let workers: Vec<_> = edges
+            .iter()
+            .map(|edge| {
+                let (queue, result, ilc, dmp) = (&queue, &result, &ilc, &dmp);
+                scope.spawn(move || -> anyhow::Result<()> {
+                    let mut runner = RemoteRunner {
+                        link: service.link().clone(),
+                        edge: edge.clone(),
+                        dmp: dmp.clone(),
+                    };
+                    let mut maps = MapCache::new(dmp.clone());
+                    loop {
+                        let Some(task) = lock(queue).pop_front() else {
+                            return Ok(());
+                        };
+                        let (theta0, prior) = lock(service.skill()).begin_task(&task)?;
+                        let outcome =
+                            optimize(&mut runner, &task, theta0, ilc, &mut maps, prior)
+                                .with_context(|| format!("training task {:?} on {edge}", task.0))?;
+                        let (report, snapshot) = {
+                            let mut s = lock(service.skill());
+                            let report = s.finish_task(&task, &outcome)?;
+                            (report, s.memory().snapshot(dmp))
+                        };
+                        service.publish(snapshot.clone());
+                        service.greet_new_edges();
+                        progress(edge, &report);
+                        let mut r = lock(result);
+                        r.reports.push((edge.clone(), report));
+                        r.snapshots.push(snapshot);
+                    }
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .map(|w| {
+                w.join()
+                    .unwrap_or_else(|_| Err(anyhow::anyhow!("a training worker panicked")))
+            })
+            .collect::<anyhow::Result<Vec<()>>>()
+    })?;
+    let mut r = result.into_inner().unwrap_or_else(PoisonError::into_inner);
+    r.snapshots.sort_by_key(|m| m.version);
+    Ok(r)
+}
+
+/// Joint MSE of every `(model, task)` pair with θ = model.PS(τ), spread over
+/// `edges`; `mse[i][k]` for `models[i]` and `tasks[k]`.
+pub fn evaluate(
+    link: &std::sync::Arc<EdgeLink>,
+    edges: &[NodeId],
+    models: &[ElmModel],
+    tasks: &[Task],
+) -> anyhow::Result<Vec<Vec<f64>>> {
+    let jobs: Mutex<VecDeque<(usize, usize)>> = Mutex::new(
+        (0..models.len())
+            .flat_map(|i| (0..tasks.len()).map(move |k| (i, k)))
+            .collect(),
+    );
+    let out = Mutex::new(vec![vec![f64::NAN; tasks.len()]; models.len()]);
+    std::thread::scope(|scope| {
+        let workers: Vec<_> = edges
+            .iter()
+            .map(|edge| {
+                let (jobs, out) = (&jobs, &out);
+                scope.spawn(move || -> anyhow::Result<()> {
+                    loop {
+                        let Some((i, k)) = lock(jobs).pop_front() else {
+                            return Ok(());
+                        };
+                        let model = &models[i];
+                        let theta: Theta = model.predict(&tasks[k])?;
+                        let mut runner = RemoteRunner {
+                            link: link.clone(),
+                            edge: edge.clone(),
+                            dmp: model.dmp.clone(),
+                        };
+                        let mse = runner.rollout(&tasks[k], &theta)?.mse();
+                        lock(out)[i][k] = mse;
+                    }
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .map(|w| {
+                w.join()
+                    .unwrap_or_else(|_| Err(anyhow::anyhow!("an evaluation worker panicked")))
+            })
+            .collect::<anyhow::Result<Vec<()>>>()
+    })?;
+    Ok(out.into_inner().unwrap_or_else(PoisonError::into_inner))
+}

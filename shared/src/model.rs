@@ -1,0 +1,144 @@
+//! The skill memory's model as edges use it: PS(τ) = βᵀ σ(W_inp τ̂ + b) (paper eq. 4).
+//!
+//! ```text
+//! τ̂ = scale(τ) ∈ [−1, 1]ᴹ                      (the skill's declared bounds)
+//! h = σ(W_inp τ̂ + b),  σ(x) = 1 / (1 + e^{−x})  (H hidden units, paper: 50)
+//! PS(τ) = βᵀ h ∈ ℝᴺ,   N = DOF × (K + 2)        (θ, DOF-major)
+//! ```
+//!
+//! [`ElmInput`] is the fixed random part (`W_inp`, `b` uniform in [−1, 1] from a
+//! ChaCha8 generator seeded with the recorded seed); [`ElmModel`] adds the
+//! readout β and a version. The learner trains β (OS-ELM) and publishes an
+//! `ElmModel` after every consolidation, so that an edge can compute PS(τ)
+//! for itself while the learner is away. β is stored column-major: output n
+//! is `beta[n·H .. (n+1)·H]`.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::dmp::{DmpConfig, Theta, ThetaError};
+use crate::task::{Task, TaskError, TaskSpace};
+
+/// The random input layer of an ELM.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ElmInput {
+    space: TaskSpace,
+    hidden: usize,
+    seed: u64,
+    w_inp: Vec<f64>,
+    bias: Vec<f64>,
+}
+
+impl ElmInput {
+    /// `hidden` units over `space`, weights and biases drawn from `seed`.
+    #[must_use]
+    pub fn new(space: TaskSpace, hidden: usize, seed: u64) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let m = space.dim();
+        let w_inp = (0..hidden * m)
+            .map(|_| rng.random_range(-1.0..=1.0))
+            .collect();
+        let bias = (0..hidden).map(|_| rng.random_range(-1.0..=1.0)).collect();
+        Self {
+            space,
+            hidden,
+            seed,
+            w_inp,
+            bias,
+        }
+    }
+
+    /// The task space.
+    #[must_use]
+    pub fn space(&self) -> &TaskSpace {
+        &self.space
+    }
+
+    /// Hidden units H.
+    #[must_use]
+    pub fn hidden(&self) -> usize {
+        self.hidden
+    }
+
+    /// The seed of the weights.
+    #[must_use]
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// Hidden activations `h(τ)` (length H).
+    pub fn activations(&self, task: &Task) -> Result<Vec<f64>, TaskError> {
+        let x = self.space.scale(task)?;
+        let m = x.len();
+        Ok(self
+            .bias
+            .iter()
+            .enumerate()
+            .map(|(j, b)| {
+                let a: f64 = self.w_inp[j * m..(j + 1) * m]
+                    .iter()
+                    .zip(&x)
+                    .map(|(w, x)| w * x)
+                    .sum::<f64>()
+                    + b;
+                1.0 / (1.0 + (-a).exp())
+            })
+            .collect())
+    }
+}
+
+/// Why a prediction failed.
+#[derive(Debug, Error, PartialEq)]
+pub enum ModelError {
+    /// τ outside the task space.
+    #[error(transparent)]
+    Task(#[from] TaskError),
+    /// The readout does not fit (a corrupt model).
+    #[error(transparent)]
+    Theta(#[from] ThetaError),
+}
+
+/// A published version of a skill memory.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ElmModel {
+    /// Skill name.
+    pub skill: String,
+    /// Version: the number of consolidations (0 = untrained).
+    pub version: u64,
+    /// Samples learnt.
+    pub samples: u64,
+    /// DOF of θ.
+    pub dof: usize,
+    /// Parameters per DOF (K + 2).
+    pub per_dof: usize,
+    /// The DMP that decodes the predicted θ.
+    pub dmp: DmpConfig,
+    /// Input layer.
+    pub input: ElmInput,
+    /// Readout β, column-major (N columns of H).
+    pub beta: Vec<f64>,
+}
+
+/// The readout `βᵀ h`: one output per column of β (column-major, H rows).
+/// The one place where the skill memory's output is computed, for the
+/// learner's memory and an edge's copy alike.
+#[must_use]
+pub fn readout(beta: &[f64], h: &[f64]) -> Vec<f64> {
+    beta.chunks_exact(h.len().max(1))
+        .map(|col| col.iter().zip(h).map(|(b, x)| b * x).sum())
+        .collect()
+}
+
+impl ElmModel {
+    /// θ = PS(τ).
+    pub fn predict(&self, task: &Task) -> Result<Theta, ModelError> {
+        let h = self.input.activations(task)?;
+        Ok(Theta::from_values(
+            self.dof,
+            self.per_dof,
+            readout(&self.beta, &h),
+        )?)
+    }
+}

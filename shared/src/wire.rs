@@ -1,0 +1,195 @@
+//! The only module that calls the codec: a versioned bincode envelope.
+//!
+//! ```text
+//! envelope = "SK" (2 bytes) ‖ WIRE_VERSION (u8) ‖ KIND (u8) ‖ bincode(payload)
+//! ```
+//!
+//! bincode 1.3 with fixed-width integers, little-endian, trailing bytes
+//! rejected. [`decode`] rejects a wrong magic, an unknown version, a kind that
+//! is not the expected message's, and trailing bytes, each with a typed
+//! [`WireError`]. Status replies are JSON ([`to_json`]) so that any zenoh
+//! client in any language can read them.
+
+use bincode::Options;
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+use thiserror::Error;
+
+use crate::dmp::Theta;
+use crate::model::ElmModel;
+use crate::msg::{ExecRequest, LoopTiming, PredictRequest, RolloutCommand, RolloutReport};
+
+/// Version of the envelope and of every payload layout.
+pub const WIRE_VERSION: u8 = 1;
+const MAGIC: [u8; 2] = *b"SK";
+const HEADER: usize = 4;
+
+/// A message type with its kind byte.
+pub trait Message: Serialize + DeserializeOwned {
+    /// Kind byte in the envelope.
+    const KIND: u8;
+}
+
+impl Message for RolloutCommand {
+    const KIND: u8 = 1;
+}
+impl Message for RolloutReport {
+    const KIND: u8 = 2;
+}
+impl Message for ElmModel {
+    const KIND: u8 = 3;
+}
+impl Message for ExecRequest {
+    const KIND: u8 = 4;
+}
+impl Message for PredictRequest {
+    const KIND: u8 = 5;
+}
+impl Message for Theta {
+    const KIND: u8 = 6;
+}
+impl Message for LoopTiming {
+    const KIND: u8 = 7;
+}
+impl Message for () {
+    const KIND: u8 = 8;
+}
+
+/// Why bytes could not be decoded.
+#[derive(Debug, Error)]
+pub enum WireError {
+    /// Shorter than the header, or not starting with the magic.
+    #[error("not a skillmem message ({len} bytes)")]
+    NotAMessage {
+        /// Bytes received.
+        len: usize,
+    },
+    /// A version this build does not speak.
+    #[error("wire version {got}, this build speaks {WIRE_VERSION}")]
+    Version {
+        /// Version received.
+        got: u8,
+    },
+    /// Another message type than expected.
+    #[error("message kind {got}, expected {want}")]
+    Kind {
+        /// Kind received.
+        got: u8,
+        /// Kind expected.
+        want: u8,
+    },
+    /// The payload did not decode (or had trailing bytes).
+    #[error("payload: {0}")]
+    Payload(#[from] bincode::Error),
+    /// JSON encoding failed.
+    #[error("json: {0}")]
+    Json(#[from] serde_json::Error),
+}
+
+fn options() -> impl Options {
+    bincode::DefaultOptions::new()
+        .with_fixint_encoding()
+        .with_little_endian()
+        .reject_trailing_bytes()
+}
+
+/// Encodes `message` in its envelope.
+pub fn encode<M: Message>(message: &M) -> Result<Vec<u8>, WireError> {
+    let mut out = Vec::with_capacity(HEADER + 64);
+    out.extend_from_slice(&MAGIC);
+    out.push(WIRE_VERSION);
+    out.push(M::KIND);
+    options().serialize_into(&mut out, message)?;
+    Ok(out)
+}
+
+/// Decodes a message of type `M` from its envelope.
+pub fn decode<M: Message>(bytes: &[u8]) -> Result<M, WireError> {
+    if bytes.len() < HEADER || bytes[..2] != MAGIC {
+        return Err(WireError::NotAMessage { len: bytes.len() });
+    }
+    if bytes[2] != WIRE_VERSION {
+        return Err(WireError::Version { got: bytes[2] });
+    }
+    if bytes[3] != M::KIND {
+        return Err(WireError::Kind {
+            got: bytes[3],
+            want: M::KIND,
+        });
+    }
+    Ok(options().deserialize(&bytes[HEADER..])?)
+}
+
+/// JSON for status replies.
+pub fn to_json<T: Serialize>(value: &T) -> Result<Vec<u8>, WireError> {
+    Ok(serde_json::to_vec(value)?)
+}
+
+/// Parses a JSON status reply.
+pub fn from_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, WireError> {
+    Ok(serde_json::from_slice(bytes)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::msg::{ExecRequest, RolloutId};
+    use crate::task::Task;
+    use proptest::prelude::*;
+
+    #[test]
+    fn golden_bytes_of_an_exec_request() {
+        let bytes = encode(&ExecRequest {
+            task: Task(vec![0.5, 1.0]),
+        })
+        .expect("encodes");
+        let mut want = vec![b'S', b'K', 1, 4];
+        want.extend_from_slice(&2u64.to_le_bytes()); // Vec length
+        want.extend_from_slice(&0.5f64.to_le_bytes());
+        want.extend_from_slice(&1.0f64.to_le_bytes());
+        assert_eq!(bytes, want);
+    }
+
+    #[test]
+    fn rejects_version_kind_magic_and_trailing_bytes() {
+        let good = encode(&ExecRequest {
+            task: Task(vec![0.1]),
+        })
+        .expect("encodes");
+        let mut v = good.clone();
+        v[2] = 9;
+        assert!(matches!(
+            decode::<ExecRequest>(&v),
+            Err(WireError::Version { got: 9 })
+        ));
+        assert!(matches!(
+            decode::<PredictRequest>(&good),
+            Err(WireError::Kind { got: 4, want: 5 })
+        ));
+        assert!(matches!(
+            decode::<ExecRequest>(b"XK\x01\x04"),
+            Err(WireError::NotAMessage { .. })
+        ));
+        let mut t = good.clone();
+        t.push(0);
+        assert!(matches!(
+            decode::<ExecRequest>(&t),
+            Err(WireError::Payload(_))
+        ));
+        assert!(decode::<ExecRequest>(&good[..good.len() - 1]).is_err());
+    }
+
+    proptest! {
+        #[test]
+        fn commands_round_trip(session in any::<u64>(), seq in any::<u64>(), task in proptest::collection::vec(-1e6f64..1e6, 0..4), theta in proptest::collection::vec(-1e3f64..1e3, 44)) {
+            let msg = RolloutCommand {
+                id: RolloutId { session, seq },
+                task: Task(task),
+                theta: Theta::from_values(2, 22, theta).expect("finite"),
+                dmp: crate::dmp::DmpConfig::default(),
+            };
+            let back: RolloutCommand = decode(&encode(&msg).expect("encodes")).expect("decodes");
+            prop_assert_eq!(back, msg);
+        }
+    }
+}
