@@ -52,7 +52,7 @@ enum Event {
 }
 
 /// How long the comms thread waits for an event while a rollout plays.
-const BUSY_POLL: Duration = Duration::from_micros(250);
+const BUSY_POLL: Duration = Duration::from_micros(200);
 /// … and while idle.
 const IDLE_POLL: Duration = Duration::from_millis(5);
 
@@ -136,6 +136,7 @@ pub fn run(config: EdgeConfig, shutdown: Arc<AtomicBool>) -> anyhow::Result<()> 
         pending: VecDeque::new(),
         exec_waiting: HashMap::new(),
         next_exec: 1,
+        in_flight: 0,
         model: None,
         timing: TimingStats::new(1000),
     };
@@ -149,7 +150,9 @@ pub fn run(config: EdgeConfig, shutdown: Arc<AtomicBool>) -> anyhow::Result<()> 
 
     let mut last_telemetry = Instant::now();
     while !shutdown.load(Ordering::Relaxed) {
-        let busy = counters.busy.load(Ordering::Relaxed) || !comms_side.pending.is_empty();
+        // Busy while any job is queued or with the control thread (it may not
+        // have popped it yet): poll for its return at the busy rate.
+        let busy = comms_side.in_flight > 0 || !comms_side.pending.is_empty();
         match rx.recv_timeout(if busy { BUSY_POLL } else { IDLE_POLL }) {
             Ok(Event::Command(Ok(cmd))) => comms_side.on_command(cmd, &records),
             Ok(Event::Command(Err(e))) => tracing::warn!("undecodable rollout command: {e}"),
@@ -192,6 +195,8 @@ struct Comms {
     pending: VecDeque<Job<Arm2Setup>>,
     exec_waiting: HashMap<u64, Responder<RolloutReport>>,
     next_exec: u64,
+    /// Jobs handed to the control thread and not yet back.
+    in_flight: usize,
     model: Option<ElmModel>,
     timing: TimingStats,
 }
@@ -326,7 +331,7 @@ impl Comms {
     fn pump(&mut self, records: &skillmem_transport::Publisher<RolloutReport>) {
         while let Some(job) = self.pending.pop_front() {
             match self.comms.jobs.push(job) {
-                Ok(()) => {}
+                Ok(()) => self.in_flight += 1,
                 Err(rtrb::PushError::Full(job)) => {
                     self.pending.push_front(job);
                     break;
@@ -334,6 +339,7 @@ impl Comms {
             }
         }
         while let Ok(job) = self.comms.done.pop() {
+            self.in_flight -= 1;
             let Job {
                 tag,
                 run,

@@ -19,4 +19,11 @@ pub struct RunnerError(#[source] pub Box<dyn std::error::Error + Send + Sync>);
 pub trait RolloutRunner {
     /// Runs τ with θ and returns the record at the control rate.
     fn rollout(&mut self, task: &Task, theta: &Theta) -> Result<RolloutRecord, RunnerError>;
+
+    /// Runs independent rollouts (e.g. a test set), in order of `jobs`. The
+    /// default runs them one after the other; a runner with several robots
+    /// may run them at once.
+    fn rollout_many(&mut self, jobs: &[(Task, Theta)]) -> Vec<Result<RolloutRecord, RunnerError>> {
+        jobs.iter().map(|(t, th)| self.rollout(t, th)).collect()
+    }
 }

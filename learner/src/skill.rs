@@ -169,18 +169,21 @@ impl Skill {
         })
     }
 
-    /// Joint-space MSE of each task run with θ = PS(τ), no ILC.
+    /// Joint-space MSE of each task run with θ = PS(τ), no ILC (the rollouts
+    /// are independent: a runner may run them at once).
     pub fn evaluate<R: RolloutRunner + ?Sized>(
         &self,
         runner: &mut R,
         tasks: &[Task],
     ) -> Result<Vec<f64>, SkillError> {
-        tasks
+        let jobs = tasks
             .iter()
-            .map(|t| {
-                let theta = self.memory.predict(t)?;
-                Ok(runner.rollout(t, &theta)?.mse())
-            })
+            .map(|t| Ok((t.clone(), self.memory.predict(t)?)))
+            .collect::<Result<Vec<_>, SkillError>>()?;
+        runner
+            .rollout_many(&jobs)
+            .into_iter()
+            .map(|r| Ok(r?.mse()))
             .collect()
     }
 }

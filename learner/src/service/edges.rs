@@ -291,11 +291,44 @@ pub struct PooledRunner {
     pub dmp: DmpConfig,
 }
 
-impl RolloutRunner for PooledRunner {
-    fn rollout(&mut self, task: &Task, theta: &Theta) -> Result<RolloutRecord, RunnerError> {
+impl PooledRunner {
+    fn run_one(&self, task: &Task, theta: &Theta) -> Result<RolloutRecord, RunnerError> {
         let edge = self.pool.take();
         let result = self.link.rollout(&edge, task, theta, &self.dmp);
         self.pool.give(edge);
         result.map_err(|e| RunnerError(Box::new(e)))
+    }
+}
+
+impl RolloutRunner for PooledRunner {
+    fn rollout(&mut self, task: &Task, theta: &Theta) -> Result<RolloutRecord, RunnerError> {
+        self.run_one(task, theta)
+    }
+
+    /// One worker per pool edge takes the next job and whichever edge is idle.
+    fn rollout_many(&mut self, jobs: &[(Task, Theta)]) -> Vec<Result<RolloutRecord, RunnerError>> {
+        let workers = lock(&self.pool.idle).len().clamp(1, jobs.len().max(1));
+        let next = AtomicU64::new(0);
+        let results: Vec<Mutex<Option<Result<RolloutRecord, RunnerError>>>> =
+            jobs.iter().map(|_| Mutex::new(None)).collect();
+        std::thread::scope(|s| {
+            for _ in 0..workers {
+                s.spawn(|| loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed) as usize;
+                    let Some((task, theta)) = jobs.get(i) else {
+                        break;
+                    };
+                    *lock(&results[i]) = Some(self.run_one(task, theta));
+                });
+            }
+        });
+        results
+            .into_iter()
+            .map(|r| {
+                r.into_inner()
+                    .unwrap_or_else(PoisonError::into_inner)
+                    .unwrap_or_else(|| Err(RunnerError("rollout not run".into())))
+            })
+            .collect()
     }
 }
