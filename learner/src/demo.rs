@@ -31,7 +31,7 @@ use crate::experiment::arm2::arm2_spec;
 use crate::experiment::fig7::test_set;
 use crate::service::learner::LearnerService;
 use crate::service::session::{evaluate, train};
-use crate::service::spawn::EdgeProcesses;
+use crate::service::spawn::{EdgeProcesses, EdgeProgram};
 
 /// Demo parameters.
 #[derive(Clone, Debug)]
@@ -117,13 +117,11 @@ pub fn run(cfg: &DemoConfig) -> anyhow::Result<DemoSummary> {
         "demo: learner on tcp/127.0.0.1:{}, starting {} simulated arm2 edges",
         cfg.port, cfg.edges
     );
-    let _edges = EdgeProcesses::spawn(
-        cfg.edges,
-        cfg.port + 1,
-        cfg.port,
-        cfg.edge_program.clone(),
-        "max",
-    )?;
+    let program = match &cfg.edge_program {
+        Some(p) => EdgeProgram::skillmem_edge(p.clone()),
+        None => EdgeProgram::this_executable()?,
+    };
+    let _edges = EdgeProcesses::spawn(&program, "edge-", cfg.edges, cfg.port + 1, cfg.port, "max")?;
     let live = service
         .link()
         .wait_for_edges(cfg.edges, Duration::from_secs(60));

@@ -25,7 +25,7 @@ use skillmem_learner::experiment::fig7;
 use skillmem_learner::service::edges::{EdgeLink, EdgePool, PooledRunner};
 use skillmem_learner::service::learner::LearnerService;
 use skillmem_learner::service::session::train;
-use skillmem_learner::service::spawn::EdgeProcesses;
+use skillmem_learner::service::spawn::{EdgeProcesses, EdgeProgram};
 use skillmem_shared::msg::NodeId;
 use skillmem_shared::task::Task;
 use skillmem_transport::{Node, ZenohConfig};
@@ -320,7 +320,11 @@ fn main() -> anyhow::Result<()> {
             let remote = if edges > 0 {
                 let node = Arc::new(Node::open(&ZenohConfig::loopback(port, &[]))?);
                 let link = EdgeLink::new(node, NodeId::new("arm2")?, Duration::from_secs(60))?;
-                let procs = EdgeProcesses::spawn(edges, port + 1, port, edge_bin, "max")?;
+                let program = match edge_bin {
+                    Some(p) => EdgeProgram::skillmem_edge(p),
+                    None => EdgeProgram::this_executable()?,
+                };
+                let procs = EdgeProcesses::spawn(&program, "edge-", edges, port + 1, port, "max")?;
                 let live = link.wait_for_edges(edges, Duration::from_secs(60));
                 anyhow::ensure!(
                     live.len() >= edges,

@@ -12,6 +12,34 @@ use std::process::{Child, Command, Stdio};
 use anyhow::Context;
 use skillmem_shared::msg::NodeId;
 
+/// The program that runs an edge, and the subcommand before its arguments.
+#[derive(Clone, Debug)]
+pub struct EdgeProgram {
+    /// Executable.
+    pub path: PathBuf,
+    /// Subcommand, e.g. `["run"]` for `skillmem-edge`, `["edge-worker"]` for the learner binary.
+    pub subcommand: Vec<String>,
+}
+
+impl EdgeProgram {
+    /// This executable's `edge-worker`.
+    pub fn this_executable() -> anyhow::Result<Self> {
+        Ok(Self {
+            path: std::env::current_exe().context("cannot find this executable")?,
+            subcommand: vec!["edge-worker".into()],
+        })
+    }
+
+    /// A `skillmem-edge` binary.
+    #[must_use]
+    pub fn skillmem_edge(path: PathBuf) -> Self {
+        Self {
+            path,
+            subcommand: vec!["run".into()],
+        }
+    }
+}
+
 /// Spawned edge processes; killed on drop.
 pub struct EdgeProcesses {
     children: Vec<Child>,
@@ -19,30 +47,23 @@ pub struct EdgeProcesses {
 }
 
 impl EdgeProcesses {
-    /// Spawns `count` edges named `edge-1…` listening on `first_port…`,
-    /// connecting to `learner_port`, with `program` (default: this executable
-    /// with the `edge-worker` subcommand).
+    /// Spawns `count` edges named `<prefix>1…` listening on `first_port…`,
+    /// connecting to `learner_port`, in the given pacing (`max` or `realtime`).
     pub fn spawn(
+        program: &EdgeProgram,
+        prefix: &str,
         count: usize,
         first_port: u16,
         learner_port: u16,
-        program: Option<PathBuf>,
         pacing: &str,
     ) -> anyhow::Result<Self> {
-        let (program, prefix): (PathBuf, Vec<&str>) = match program {
-            Some(p) => (p, vec!["run"]),
-            None => (
-                std::env::current_exe().context("cannot find this executable")?,
-                vec!["edge-worker"],
-            ),
-        };
         let mut children = Vec::with_capacity(count);
         let mut ids = Vec::with_capacity(count);
         for i in 0..count {
-            let id = NodeId::new(&format!("edge-{}", i + 1))?;
+            let id = NodeId::new(&format!("{prefix}{}", i + 1))?;
             let port = first_port + i as u16;
-            let child = Command::new(&program)
-                .args(&prefix)
+            let child = Command::new(&program.path)
+                .args(&program.subcommand)
                 .args(["--id", id.as_str(), "--pacing", pacing])
                 .args(["--listen", &format!("tcp/127.0.0.1:{port}")])
                 .args(["--connect", &format!("tcp/127.0.0.1:{learner_port}")])
@@ -53,7 +74,7 @@ impl EdgeProcesses {
                 .stdin(Stdio::null())
                 .stdout(Stdio::null())
                 .spawn()
-                .with_context(|| format!("cannot start {}", program.display()))?;
+                .with_context(|| format!("cannot start {}", program.path.display()))?;
             children.push(child);
             ids.push(id);
         }

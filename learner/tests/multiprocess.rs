@@ -1,0 +1,193 @@
+//! The learner and edge processes over loopback zenoh.
+//!
+//! The learner runs in the test process (the library's service); the edges are
+//! real processes (`skillmem-learner edge-worker`, the edge's `run`), killed
+//! when the test ends. Every test has its own ports; every wait is on
+//! liveliness or a reply, bounded in time — never a sleep to synchronise.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use skillmem_edge::robot::shapes::ShapeFamily;
+use skillmem_learner::experiment::arm2::arm2_spec;
+use skillmem_learner::service::learner::LearnerService;
+use skillmem_learner::service::session::train;
+use skillmem_learner::service::spawn::{EdgeProcesses, EdgeProgram};
+use skillmem_shared::keys;
+use skillmem_shared::msg::{EdgeStatus, ExecRequest, LearnerStatus, NodeId, RolloutOutcome};
+use skillmem_shared::task::Task;
+use skillmem_shared::wire;
+use skillmem_transport::{Node, ZenohConfig};
+
+const WAIT: Duration = Duration::from_secs(60);
+
+fn program() -> EdgeProgram {
+    EdgeProgram {
+        path: PathBuf::from(env!("CARGO_BIN_EXE_skillmem-learner")),
+        subcommand: vec!["edge-worker".into()],
+    }
+}
+
+fn learner(port: u16) -> LearnerService {
+    let node = Arc::new(Node::open(&ZenohConfig::loopback(port, &[])).expect("zenoh opens"));
+    LearnerService::start(
+        node,
+        arm2_spec(3),
+        NodeId::new("learner").expect("valid"),
+        WAIT,
+    )
+    .expect("service starts")
+}
+
+fn tasks(n: usize) -> Vec<Task> {
+    (0..n)
+        .map(|i| {
+            Task(vec![
+                ShapeFamily::shape_of_index(1 + 23 * i),
+                0.4 * i as f64,
+            ])
+        })
+        .collect()
+}
+
+/// Polls an edge's JSON status until `ready` holds (bounded).
+fn wait_status(
+    node: &Node,
+    edge: &NodeId,
+    ready: impl Fn(&EdgeStatus) -> bool,
+) -> Option<EdgeStatus> {
+    let skill = NodeId::new("arm2").expect("valid");
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while Instant::now() < deadline {
+        let replies = node
+            .query_raw(&keys::status(&skill, edge), Duration::from_millis(500))
+            .expect("query");
+        if let Some(s) = replies
+            .iter()
+            .filter_map(|b| wire::from_json::<EdgeStatus>(b).ok())
+            .find(|s| ready(s))
+        {
+            return Some(s);
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    None
+}
+
+#[test]
+fn two_edges_train_one_memory_and_both_contribute() {
+    let port = 17_510;
+    let service = learner(port);
+    let edges = EdgeProcesses::spawn(&program(), "edge-", 2, port + 1, port, "max").expect("spawn");
+    let live = service.link().wait_for_edges(2, WAIT);
+    assert_eq!(live.len(), 2, "edges alive: {live:?}");
+    service.greet_new_edges();
+    let result = train(&service, tasks(4), &live, &|_, _| {}).expect("session");
+    assert_eq!(result.snapshots.last().map(|m| m.version), Some(4));
+    let per_edge = service.link().rollouts_per_edge();
+    for e in edges.ids() {
+        assert!(
+            per_edge.get(e).copied().unwrap_or(0) > 0,
+            "{e} ran no rollout: {per_edge:?}"
+        );
+    }
+    // Both edges received the final model version.
+    for e in edges.ids() {
+        let s = wait_status(service.link().node(), e, |s| s.model_version == 4);
+        assert!(s.is_some(), "{e} never reported model version 4");
+    }
+    // The learner's status is JSON any client can read.
+    let skill = NodeId::new("arm2").expect("valid");
+    let raw = service
+        .link()
+        .node()
+        .query_raw(
+            &keys::status(&skill, &NodeId::new("learner").expect("valid")),
+            Duration::from_secs(2),
+        )
+        .expect("query");
+    let status: LearnerStatus = wire::from_json(&raw[0]).expect("json");
+    assert_eq!(
+        (status.model_version, status.samples, status.edges.len()),
+        (4, 4, 2)
+    );
+}
+
+#[test]
+fn a_late_joining_edge_receives_the_latest_model() {
+    let port = 17_530;
+    let service = learner(port);
+    let _first =
+        EdgeProcesses::spawn(&program(), "early-", 1, port + 1, port, "max").expect("spawn");
+    let live = service.link().wait_for_edges(1, WAIT);
+    train(&service, tasks(2), &live, &|_, _| {}).expect("session");
+    assert_eq!(service.latest().version, 2);
+    // Now a new edge joins: it asks for model/latest, and the learner greets it.
+    let late = EdgeProcesses::spawn(&program(), "late-", 1, port + 5, port, "max").expect("spawn");
+    assert_eq!(service.link().wait_for_edges(2, WAIT).len(), 2);
+    service.greet_new_edges();
+    let s = wait_status(service.link().node(), &late.ids()[0], |s| {
+        s.model_version == 2
+    });
+    assert!(s.is_some(), "the late edge never had model version 2");
+}
+
+#[test]
+fn an_edge_executes_from_its_local_model_with_the_learner_stopped() {
+    let port = 17_550;
+    let service = learner(port);
+    let edge = EdgeProcesses::spawn(&program(), "solo-", 1, port + 1, port, "max").expect("spawn");
+    let live = service.link().wait_for_edges(1, WAIT);
+    train(&service, tasks(3), &live, &|_, _| {}).expect("session");
+    let trained = service.latest();
+    assert!(
+        wait_status(service.link().node(), &edge.ids()[0], |s| s.model_version
+            == 3)
+        .is_some()
+    );
+    // Stop the learner: its session closes, its liveliness token is gone.
+    let node = service.link().node().clone();
+    drop(service);
+    if let Ok(node) = Arc::try_unwrap(node) {
+        node.close().expect("close");
+    }
+    // A plain client (own port, connecting to the edge) asks the edge to run a task.
+    let client = Node::open(&ZenohConfig::loopback(port + 9, &[port + 1])).expect("client");
+    let skill = NodeId::new("arm2").expect("valid");
+    let exec = keys::exec(&skill, &edge.ids()[0]);
+    assert!(
+        client.wait_queryable(&exec, WAIT).expect("query"),
+        "edge exec not reachable"
+    );
+    let task = tasks(3)[1].clone();
+    let replies = client
+        .query(
+            &exec,
+            &ExecRequest { task: task.clone() },
+            Duration::from_secs(30),
+        )
+        .expect("query");
+    let report = replies
+        .into_iter()
+        .next()
+        .expect("one reply")
+        .expect("ok reply");
+    assert_eq!(report.model_version, 3);
+    let RolloutOutcome::Done(record) = report.outcome else {
+        panic!("exec failed: {:?}", report.outcome);
+    };
+    // It used PS(τ) of the trained memory: far better than zero feed-forward on a trained task.
+    let theta = trained.predict(&task).expect("in space");
+    assert!(!theta.is_zero());
+    let robot = skillmem_edge::robot::arm2::Arm2Robot::default();
+    let zero = robot
+        .execute(&task, &robot.zero_ffwd())
+        .expect("runs")
+        .mse();
+    assert!(
+        record.mse() < 0.5 * zero,
+        "exec MSE {} vs zero-ffwd {zero}",
+        record.mse()
+    );
+}
