@@ -19,6 +19,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use rand::{Rng, SeedableRng};
 use skillmem_edge::cli::RunArgs;
 use skillmem_edge::robot::shapes::ShapeFamily;
+use skillmem_learner::config::{LearnerConfig, SessionConfig};
 use skillmem_learner::demo::{self, DemoConfig};
 use skillmem_learner::experiment::arm2::arm2_spec;
 use skillmem_learner::experiment::fig7;
@@ -100,6 +101,9 @@ enum Command {
 
 #[derive(clap::Args, Clone)]
 struct ServiceArgs {
+    /// Learner configuration file (TOML, see deploy/learner.toml); replaces the flags below.
+    #[arg(long)]
+    config: Option<PathBuf>,
     /// Learner name.
     #[arg(long, default_value = "learner-1")]
     id: NodeId,
@@ -193,14 +197,23 @@ fn shutdown_flag() -> anyhow::Result<Arc<AtomicBool>> {
     Ok(flag)
 }
 
-fn start_service(args: &ServiceArgs, seed: u64) -> anyhow::Result<LearnerService> {
-    let node = Arc::new(Node::open(&args.zenoh()).context("cannot open the zenoh session")?);
-    LearnerService::start(
-        node,
-        arm2_spec(seed),
-        args.id.clone(),
-        Duration::from_secs(60),
-    )
+/// The service's name and zenoh settings, and the session settings of a
+/// configuration file if one was given.
+fn service_settings(
+    args: &ServiceArgs,
+) -> anyhow::Result<(NodeId, ZenohConfig, Option<SessionConfig>)> {
+    match &args.config {
+        Some(path) => {
+            let c = LearnerConfig::load(path)?;
+            Ok((c.id, c.zenoh, Some(c.session)))
+        }
+        None => Ok((args.id.clone(), args.zenoh(), None)),
+    }
+}
+
+fn start_service(id: NodeId, zenoh: &ZenohConfig, seed: u64) -> anyhow::Result<LearnerService> {
+    let node = Arc::new(Node::open(zenoh).context("cannot open the zenoh session")?);
+    LearnerService::start(node, arm2_spec(seed), id, Duration::from_secs(60))
 }
 
 fn serve_until(service: &LearnerService, shutdown: &AtomicBool) {
@@ -237,8 +250,9 @@ fn main() -> anyhow::Result<()> {
         }
         Command::Serve(args) => {
             let shutdown = shutdown_flag()?;
-            let service = start_service(&args, 1)?;
-            eprintln!("learner {} serving skill arm2; Ctrl-C stops", args.id);
+            let (id, zenoh, _) = service_settings(&args)?;
+            let service = start_service(id.clone(), &zenoh, 1)?;
+            eprintln!("learner {id} serving skill arm2; Ctrl-C stops");
             serve_until(&service, &shutdown);
             Ok(())
         }
@@ -251,7 +265,12 @@ fn main() -> anyhow::Result<()> {
             keep_serving,
         } => {
             let shutdown = shutdown_flag()?;
-            let service = start_service(&args, seed)?;
+            let (id, zenoh, session) = service_settings(&args)?;
+            let (samples, seed, min_edges, wait_s) = match session {
+                Some(s) => (s.samples, s.seed, s.min_edges, s.wait_s),
+                None => (samples, seed, min_edges, wait_s),
+            };
+            let service = start_service(id, &zenoh, seed)?;
             let live = service
                 .link()
                 .wait_for_edges(min_edges, Duration::from_secs(wait_s));

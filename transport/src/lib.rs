@@ -22,5 +22,5 @@ mod config;
 mod node;
 
 pub use config::{ZenohConfig, ZenohMode};
-pub use node::{Handle, Node, Publisher, Qos, Responder, TransportError};
+pub use node::{validate_config_file, Handle, Node, Publisher, Qos, Responder, TransportError};
 pub use skillmem_shared::keys::{Liveliness, Query, Topic};

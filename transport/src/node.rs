@@ -88,6 +88,16 @@ fn wait_until(
     }
 }
 
+/// Parses a zenoh JSON5 configuration file as zenoh would (syntax and schema).
+pub fn validate_config_file(path: &std::path::Path) -> Result<(), TransportError> {
+    Config::from_file(path)
+        .map(|_| ())
+        .map_err(|e| TransportError::Config {
+            what: path.display().to_string(),
+            message: e.to_string(),
+        })
+}
+
 impl Node {
     /// Opens a session as `config` says.
     pub fn open(config: &ZenohConfig) -> Result<Self, TransportError> {

@@ -1,0 +1,195 @@
+//! The learner's configuration file (`skillmem-learner serve|train --config learner.toml`).
+//!
+//! ```toml
+//! [learner]
+//! id = "learner-1"        # name in keys: A–Z a–z 0–9 _ . -
+//! skill = "arm2"
+//!
+//! [session]               # used by `train`
+//! samples = 8
+//! seed = 1
+//! min_edges = 1
+//! wait_s = 60
+//!
+//! [zenoh]
+//! mode = "peer"
+//! listen = ["tcp/127.0.0.1:7447"]
+//! ```
+//!
+//! Unknown fields are rejected; errors name the file and the field or line.
+
+use std::path::Path;
+
+use serde::Deserialize;
+use skillmem_shared::msg::NodeId;
+use skillmem_transport::ZenohConfig;
+use thiserror::Error;
+
+/// A configuration that could not be used.
+#[derive(Debug, Error)]
+pub enum LearnerConfigError {
+    /// The file could not be read.
+    #[error("{path}: {source}")]
+    Read {
+        /// File.
+        path: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// TOML syntax, or an unknown or mistyped field.
+    #[error("{path}: {message}")]
+    Parse {
+        /// File.
+        path: String,
+        /// The parser's message (with line and column).
+        message: String,
+    },
+    /// A field has an invalid value.
+    #[error("{path}: field `{field}`: {message}")]
+    Field {
+        /// File.
+        path: String,
+        /// Field.
+        field: &'static str,
+        /// Why.
+        message: String,
+    },
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLearner {
+    id: String,
+    #[serde(default = "default_skill")]
+    skill: String,
+}
+
+/// `[session]`.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SessionConfig {
+    /// Training samples.
+    #[serde(default = "default_samples")]
+    pub samples: usize,
+    /// Seed of tasks and memory.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Edges to wait for.
+    #[serde(default = "default_min_edges")]
+    pub min_edges: usize,
+    /// How long to wait for them, s.
+    #[serde(default = "default_wait")]
+    pub wait_s: u64,
+}
+
+impl Default for SessionConfig {
+    fn default() -> Self {
+        Self {
+            samples: default_samples(),
+            seed: default_seed(),
+            min_edges: default_min_edges(),
+            wait_s: default_wait(),
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLearnerConfig {
+    learner: RawLearner,
+    #[serde(default)]
+    session: SessionConfig,
+    zenoh: ZenohConfig,
+}
+
+fn default_skill() -> String {
+    "arm2".into()
+}
+fn default_samples() -> usize {
+    8
+}
+fn default_seed() -> u64 {
+    1
+}
+fn default_min_edges() -> usize {
+    1
+}
+fn default_wait() -> u64 {
+    60
+}
+
+/// A validated learner configuration.
+#[derive(Clone, Debug)]
+pub struct LearnerConfig {
+    /// Learner name.
+    pub id: NodeId,
+    /// Skill (this build knows `arm2`).
+    pub skill: NodeId,
+    /// Training session.
+    pub session: SessionConfig,
+    /// zenoh.
+    pub zenoh: ZenohConfig,
+}
+
+impl LearnerConfig {
+    /// Parses and validates TOML text; `path` names it in errors.
+    pub fn from_toml(text: &str, path: &str) -> Result<Self, LearnerConfigError> {
+        let raw: RawLearnerConfig =
+            toml::from_str(text).map_err(|e| LearnerConfigError::Parse {
+                path: path.to_string(),
+                message: e.to_string(),
+            })?;
+        let field = |field, message: String| LearnerConfigError::Field {
+            path: path.to_string(),
+            field,
+            message,
+        };
+        let id = NodeId::new(&raw.learner.id).map_err(|e| field("learner.id", e.to_string()))?;
+        let skill =
+            NodeId::new(&raw.learner.skill).map_err(|e| field("learner.skill", e.to_string()))?;
+        if skill.as_str() != "arm2" {
+            return Err(field(
+                "learner.skill",
+                format!("{skill:?} is not a skill this build knows (arm2)"),
+            ));
+        }
+        if raw.session.min_edges == 0 {
+            return Err(field("session.min_edges", "must be at least 1".into()));
+        }
+        Ok(Self {
+            id,
+            skill,
+            session: raw.session,
+            zenoh: raw.zenoh,
+        })
+    }
+
+    /// Reads, parses and validates a file.
+    pub fn load(path: &Path) -> Result<Self, LearnerConfigError> {
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| LearnerConfigError::Read {
+            path: shown.clone(),
+            source,
+        })?;
+        Self::from_toml(&text, &shown)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rejects_unknown_fields_and_bad_values_naming_them() {
+        let e = LearnerConfig::from_toml("[learner]\nid = \"l\"\nfoo = 1\n[zenoh]\n", "l.toml")
+            .expect_err("unknown");
+        assert!(e.to_string().contains("foo"), "{e}");
+        let e =
+            LearnerConfig::from_toml("[learner]\nid = \"l\"\nskill = \"x\"\n[zenoh]\n", "l.toml")
+                .expect_err("skill");
+        assert!(e.to_string().contains("learner.skill"), "{e}");
+        let ok =
+            LearnerConfig::from_toml("[learner]\nid = \"l\"\n[zenoh]\n", "l.toml").expect("valid");
+        assert_eq!(ok.session.samples, 8);
+    }
+}
