@@ -137,6 +137,7 @@ pub fn run(config: EdgeConfig, shutdown: Arc<AtomicBool>) -> anyhow::Result<()> 
         exec_waiting: HashMap::new(),
         next_exec: 1,
         in_flight: 0,
+        last_timing: Default::default(),
         model: None,
         timing: TimingStats::new(1000),
     };
@@ -169,6 +170,7 @@ pub fn run(config: EdgeConfig, shutdown: Arc<AtomicBool>) -> anyhow::Result<()> 
         if last_telemetry.elapsed() >= Duration::from_secs(1) {
             last_telemetry = Instant::now();
             let timing = comms_side.timing.snapshot(&counters);
+            comms_side.last_timing = timing;
             let _ = telemetry.put(&timing);
             if let Ok(mut s) = status.lock() {
                 s.timing = timing;
@@ -197,6 +199,9 @@ struct Comms {
     next_exec: u64,
     /// Jobs handed to the control thread and not yet back.
     in_flight: usize,
+    /// Loop timing as of the last telemetry tick (reports carry it without
+    /// recomputing percentiles on the reply path).
+    last_timing: skillmem_shared::msg::LoopTiming,
     model: Option<ElmModel>,
     timing: TimingStats,
 }
@@ -377,7 +382,7 @@ impl Comms {
             edge: self.id.clone(),
             model_version,
             outcome,
-            timing: self.timing.snapshot(&self.comms.counters),
+            timing: self.last_timing,
         }
     }
 }

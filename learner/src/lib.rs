@@ -8,6 +8,7 @@
 //! * [`experiment`] — the paper's experiments;
 //! * [`service`] — the learner over zenoh: edges, the shared memory, sessions.
 
+pub mod bench;
 pub mod config;
 pub mod delay;
 pub mod demo;

@@ -97,6 +97,46 @@ enum Command {
     /// The edge's `run` (spawned by demo, experiments and tests).
     #[command(hide = true)]
     EdgeWorker(RunArgs),
+    /// Benchmarks that need processes.
+    #[command(subcommand)]
+    Bench(Bench),
+    /// The raw zenoh pong side of `bench hop`.
+    #[command(hide = true)]
+    BenchPong {
+        /// Port to listen on.
+        #[arg(long)]
+        listen: u16,
+        /// Port to connect to.
+        #[arg(long)]
+        connect: u16,
+    },
+}
+
+#[derive(Subcommand)]
+enum Bench {
+    /// θ hop learner → edge beside a raw zenoh ping-pong (one-way = RTT/2,
+    /// back to back and at 100 Hz, p50/p99).
+    Hop {
+        /// Round trips back to back (100 Hz: at most 500).
+        #[arg(long, default_value_t = 5000)]
+        count: usize,
+        /// First port on 127.0.0.1.
+        #[arg(long, default_value_t = 7470)]
+        port: u16,
+    },
+    /// Period error of a 1 kHz realtime edge loop while the learner trains
+    /// (with a second, max-pacing edge loading the machine).
+    Rt {
+        /// Seconds to run.
+        #[arg(long, default_value_t = 30)]
+        seconds: u64,
+        /// First port on 127.0.0.1.
+        #[arg(long, default_value_t = 7480)]
+        port: u16,
+        /// Max-pacing edges training beside it (a saturating load).
+        #[arg(long, default_value_t = 0)]
+        load_edges: usize,
+    },
 }
 
 #[derive(clap::Args, Clone)]
@@ -227,6 +267,47 @@ fn main() -> anyhow::Result<()> {
     init_log();
     match Cli::parse().command {
         Command::EdgeWorker(args) => skillmem_edge::cli::run_edge(args),
+        Command::BenchPong { listen, connect } => skillmem_learner::bench::pong(listen, connect),
+        Command::Bench(Bench::Hop { count, port }) => {
+            let rows = skillmem_learner::bench::hop(port, count)?;
+            println!("| rate | raw zenoh one-way p50 / p99 (µs) | θ hop p50 / p99 (µs) | θ hop p50 / raw p50 |");
+            println!("|---|---|---|---|");
+            for r in rows {
+                println!(
+                    "| {} | {:.1} / {:.1} | {:.1} / {:.1} | {:.2} |",
+                    r.rate,
+                    r.raw.p50_us,
+                    r.raw.p99_us,
+                    r.theta.p50_us,
+                    r.theta.p99_us,
+                    r.theta.p50_us / r.raw.p50_us
+                );
+            }
+            Ok(())
+        }
+        Command::Bench(Bench::Rt {
+            seconds,
+            port,
+            load_edges,
+        }) => {
+            let r = skillmem_learner::bench::rt(port, seconds, load_edges)?;
+            let t = r.status.timing;
+            println!(
+                "realtime edge over {:.1} s while training ({} rollouts in all): {} ticks, {} overruns ({:.2} per 10,000), period error p50 {} µs, p99 {} µs, max {} µs; tick p50 {} µs, p99 {} µs; scheduling: {}",
+                r.seconds,
+                r.rollouts,
+                t.ticks,
+                t.overruns,
+                t.overruns as f64 * 1e4 / t.ticks.max(1) as f64,
+                t.period_error_p50_us,
+                t.period_error_p99_us,
+                t.period_error_max_us,
+                t.tick_p50_us,
+                t.tick_p99_us,
+                r.status.scheduling
+            );
+            Ok(())
+        }
         Command::Demo {
             samples,
             edges,

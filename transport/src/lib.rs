@@ -20,6 +20,7 @@
 
 mod config;
 mod node;
+mod raw;
 
 pub use config::{ZenohConfig, ZenohMode};
 pub use node::{validate_config_file, Handle, Node, Publisher, Qos, Responder, TransportError};

@@ -39,6 +39,12 @@ fn z(e: zenoh::Error) -> TransportError {
 /// Keeps a declaration (subscriber, queryable, token) alive; dropping it undeclares.
 pub struct Handle(#[allow(dead_code)] Box<dyn Send + Sync>);
 
+impl Handle {
+    pub(crate) fn new<T: Send + Sync + 'static>(declaration: T) -> Self {
+        Self(Box::new(declaration))
+    }
+}
+
 /// Delivery of a publisher.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Qos {
@@ -99,6 +105,10 @@ pub fn validate_config_file(path: &std::path::Path) -> Result<(), TransportError
 }
 
 impl Node {
+    pub(crate) fn session(&self) -> &Session {
+        &self.session
+    }
+
     /// Opens a session as `config` says.
     pub fn open(config: &ZenohConfig) -> Result<Self, TransportError> {
         let cfg_err = |what: &str, e: zenoh::Error| TransportError::Config {

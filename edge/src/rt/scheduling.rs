@@ -1,19 +1,41 @@
 //! Real-time scheduling for the control thread, where the process may have it.
 //!
 //! `SCHED_FIFO` at the configured priority (needs `CAP_SYS_NICE` or an
-//! `rtprio` limit) and `mlockall(MCL_CURRENT | MCL_FUTURE)` (needs
+//! `rtprio` limit), the thread pinned to the last CPU, and
+//! `mlockall(MCL_CURRENT | MCL_FUTURE)` (needs
 //! `CAP_IPC_LOCK` or a `memlock` limit). Each is tried; the result is a
 //! sentence for the log and the status reply, never an error: a simulated
 //! plant runs without them.
 
+use nix::sched::{sched_setaffinity, CpuSet};
 use nix::sys::mman::{mlockall, MlockAllFlags};
+use nix::unistd::Pid;
 use thread_priority::{
     set_thread_priority_and_policy, thread_native_id, RealtimeThreadSchedulePolicy, ThreadPriority,
     ThreadPriorityValue, ThreadSchedulePolicy,
 };
 
-/// Asks for SCHED_FIFO at `priority` (1–99) on the calling thread and, if
-/// `lock_memory`, locks the process's memory. Returns what was obtained.
+/// Pins the calling thread to the machine's last CPU (the kernel tends to put
+/// interrupts and other work on CPU 0). Returns what was obtained.
+#[must_use]
+pub fn pin_to_last_cpu() -> String {
+    let cpus = std::thread::available_parallelism().map_or(1, usize::from);
+    if cpus < 2 {
+        return "not pinned (one CPU)".into();
+    }
+    let mut set = CpuSet::new();
+    match set
+        .set(cpus - 1)
+        .and_then(|()| sched_setaffinity(Pid::from_raw(0), &set))
+    {
+        Ok(()) => format!("pinned to CPU {}", cpus - 1),
+        Err(e) => format!("not pinned ({e})"),
+    }
+}
+
+/// Asks for SCHED_FIFO at `priority` (1–99) on the calling thread, pins it
+/// to the last CPU and, if `lock_memory`, locks the process's memory.
+/// Returns what was obtained.
 #[must_use]
 pub fn request_realtime(priority: u8, lock_memory: bool) -> String {
     let fifo = match ThreadPriorityValue::try_from(priority.clamp(1, 99)) {
@@ -35,5 +57,5 @@ pub fn request_realtime(priority: u8, lock_memory: bool) -> String {
             Err(e) => format!("mlockall refused ({e}), memory not locked"),
         }
     };
-    format!("{fifo}; {memory}")
+    format!("{fifo}; {}; {memory}", pin_to_last_cpu())
 }

@@ -1,0 +1,240 @@
+//! Benchmarks that need processes (`skillmem-learner bench hop|rt`).
+//!
+//! **hop** — the θ hop learner → edge beside a raw zenoh ping-pong, in the
+//! same run, same session configuration (peer, loopback, multicast off):
+//! * raw: a `bench-pong` process echoes raw bytes of the size of an encoded
+//!   arm2 [`RolloutCommand`] ([`skillmem_transport::Node::raw_ping`]);
+//!   one-way = RTT / 2;
+//! * θ: a real edge process gets a `RolloutCommand` (θ of 2 × 22) whose task
+//!   is out of range, so its comms thread decodes and validates it and
+//!   answers at once with a `Failed` report: the full command path of the
+//!   edge, both ways through skillmem's keys and codec; one-way = RTT / 2.
+//!
+//! Each back to back and at 100 Hz; medians and 99th percentiles in µs.
+//!
+//! **rt** — the 1 kHz realtime loop while the learner trains: one edge in
+//! realtime pacing trains tasks for `seconds`, optionally beside `load_edges`
+//! max-pacing edges that train too (a saturating load); the realtime edge's
+//! status gives ticks, overruns, period error p50 / p99 / max and the
+//! scheduling it obtained.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use skillmem_edge::robot::shapes::ShapeFamily;
+use skillmem_shared::dmp::{DmpConfig, Theta};
+use skillmem_shared::keys;
+use skillmem_shared::msg::{EdgeStatus, NodeId, RolloutCommand, RolloutId};
+use skillmem_shared::task::Task;
+use skillmem_shared::wire;
+use skillmem_transport::{Node, ZenohConfig};
+
+use crate::experiment::arm2::arm2_spec;
+use crate::service::edges::{EdgeLink, RemoteError};
+use crate::service::learner::LearnerService;
+use crate::service::session::train;
+use crate::service::spawn::{EdgeProcesses, EdgeProgram};
+
+/// Percentiles of a set of durations, µs.
+#[derive(Clone, Copy, Debug)]
+pub struct Percentiles {
+    /// Median.
+    pub p50_us: f64,
+    /// 99th percentile.
+    pub p99_us: f64,
+}
+
+fn percentiles(mut v: Vec<Duration>) -> Percentiles {
+    v.sort_unstable();
+    let at = |q: f64| {
+        v.get(((v.len() as f64 - 1.0) * q).round() as usize)
+            .map_or(f64::NAN, |d| d.as_secs_f64() * 1e6)
+    };
+    Percentiles {
+        p50_us: at(0.5),
+        p99_us: at(0.99),
+    }
+}
+
+fn half(p: Percentiles) -> Percentiles {
+    Percentiles {
+        p50_us: p.p50_us / 2.0,
+        p99_us: p.p99_us / 2.0,
+    }
+}
+
+/// Runs the raw pong side until killed (`bench-pong`).
+pub fn pong(listen: u16, connect: u16) -> anyhow::Result<()> {
+    let node = Node::open(&ZenohConfig::loopback(listen, &[connect]))?;
+    let _pong = node.raw_pong("skillmem/bench/raw")?;
+    loop {
+        std::thread::park();
+    }
+}
+
+/// One row of the hop benchmark.
+#[derive(Clone, Copy, Debug)]
+pub struct HopRow {
+    /// Rate label.
+    pub rate: &'static str,
+    /// Raw zenoh one-way.
+    pub raw: Percentiles,
+    /// θ hop one-way.
+    pub theta: Percentiles,
+}
+
+/// The θ-hop benchmark.
+pub fn hop(port: u16, count: usize) -> anyhow::Result<Vec<HopRow>> {
+    let node = Arc::new(Node::open(&ZenohConfig::loopback(port, &[]))?);
+    let program = EdgeProgram::this_executable()?;
+    let _edge = EdgeProcesses::spawn(&program, "hop-", 1, port + 1, port, "max")?;
+    let exe = std::env::current_exe()?;
+    let mut pong = std::process::Command::new(exe)
+        .args([
+            "bench-pong",
+            "--listen",
+            &(port + 2).to_string(),
+            "--connect",
+            &port.to_string(),
+        ])
+        .spawn()
+        .context("cannot start bench-pong")?;
+    let result = (|| {
+        let skill = NodeId::new("arm2")?;
+        let link = EdgeLink::new(node.clone(), skill, Duration::from_secs(10))?;
+        let edges = link.wait_for_edges(1, Duration::from_secs(30));
+        let edge = edges.first().context("the edge did not come up")?.clone();
+        let dmp = DmpConfig {
+            k_s: 400.0,
+            ..DmpConfig::default()
+        };
+        let theta = Theta::from_values(2, 22, (0..44).map(|i| i as f64 * 0.1).collect())?;
+        let bad = Task(vec![2.0, 0.0]); // shape out of [0, 1]: refused after decoding
+        let size = wire::encode(&RolloutCommand {
+            id: RolloutId { session: 1, seq: 1 },
+            task: bad.clone(),
+            theta: theta.clone(),
+            dmp: dmp.clone(),
+        })?
+        .len();
+        let mut rows = Vec::new();
+        for (rate, interval) in [
+            ("back to back", Duration::ZERO),
+            ("100 Hz", Duration::from_millis(10)),
+        ] {
+            let n = if interval.is_zero() {
+                count
+            } else {
+                count.min(500)
+            };
+            let raw = node.raw_ping("skillmem/bench/raw", size, n, interval)?;
+            let mut rtts = Vec::with_capacity(n);
+            let mut next = Instant::now();
+            for i in 0..n + n / 10 {
+                if !interval.is_zero() {
+                    next += interval;
+                    if let Some(w) = next.checked_duration_since(Instant::now()) {
+                        std::thread::sleep(w);
+                    }
+                }
+                let sent = Instant::now();
+                match link.rollout(&edge, &bad, &theta, &dmp) {
+                    Err(RemoteError::Refused { .. }) => {}
+                    other => anyhow::bail!("expected a refusal, got {other:?}"),
+                }
+                if i >= n / 10 {
+                    rtts.push(sent.elapsed());
+                }
+            }
+            rows.push(HopRow {
+                rate,
+                raw: half(percentiles(raw)),
+                theta: half(percentiles(rtts)),
+            });
+        }
+        Ok(rows)
+    })();
+    let _ = pong.kill();
+    let _ = pong.wait();
+    result
+}
+
+/// Result of the realtime-loop benchmark.
+#[derive(Clone, Debug)]
+pub struct RtResult {
+    /// The realtime edge's status at the end.
+    pub status: EdgeStatus,
+    /// Rollouts trained during the run.
+    pub rollouts: u64,
+    /// Seconds run.
+    pub seconds: f64,
+}
+
+/// The realtime-loop benchmark, with `load_edges` max-pacing edges training too.
+pub fn rt(port: u16, seconds: u64, load_edges: usize) -> anyhow::Result<RtResult> {
+    let node = Arc::new(Node::open(&ZenohConfig::loopback(port, &[]))?);
+    let service = LearnerService::start(
+        node,
+        arm2_spec(1),
+        NodeId::new("learner")?,
+        Duration::from_secs(60),
+    )?;
+    let program = EdgeProgram::this_executable()?;
+    let _rt_edge = EdgeProcesses::spawn(&program, "rt-", 1, port + 1, port, "realtime")?;
+    let _load = EdgeProcesses::spawn(&program, "load-", load_edges, port + 2, port, "max")?;
+    let live = service
+        .link()
+        .wait_for_edges(1 + load_edges, Duration::from_secs(30));
+    anyhow::ensure!(live.len() == 1 + load_edges, "edges did not come up");
+    let stop = AtomicBool::new(false);
+    let start = Instant::now();
+    let rt_id = NodeId::new("rt-1")?;
+    // Each edge trains in its own thread, one task per session, so the
+    // max-pacing edge keeps the machine busy all the time.
+    std::thread::scope(|s| -> anyhow::Result<()> {
+        let trainers: Vec<_> = live
+            .iter()
+            .enumerate()
+            .map(|(k, edge)| {
+                let (service, stop) = (&service, &stop);
+                s.spawn(move || -> anyhow::Result<()> {
+                    let mut n = 0usize;
+                    while !stop.load(Ordering::Relaxed) {
+                        let task = Task(vec![
+                            ShapeFamily::shape_of_index(1 + (37 * n + 11 * k) % 100),
+                            (n % 3) as f64,
+                        ]);
+                        train(service, vec![task], std::slice::from_ref(edge), &|_, _| {})?;
+                        n += 1;
+                    }
+                    Ok(())
+                })
+            })
+            .collect();
+        std::thread::sleep(Duration::from_secs(seconds));
+        stop.store(true, Ordering::Relaxed);
+        for t in trainers {
+            t.join()
+                .map_err(|_| anyhow::anyhow!("trainer panicked"))??;
+        }
+        Ok(())
+    })?;
+    let seconds_run = start.elapsed().as_secs_f64();
+    let skill = NodeId::new("arm2")?;
+    // Telemetry reaches the status once a second; take the freshest.
+    std::thread::sleep(Duration::from_millis(1100));
+    let raw = service
+        .link()
+        .node()
+        .query_raw(&keys::status(&skill, &rt_id), Duration::from_secs(2))?;
+    let status: EdgeStatus =
+        wire::from_json(raw.first().context("no status from the realtime edge")?)?;
+    let rollouts = service.link().rollouts_per_edge().values().sum();
+    Ok(RtResult {
+        status,
+        rollouts,
+        seconds: seconds_run,
+    })
+}
