@@ -18,6 +18,9 @@ use super::pacing::{Pacer, Pacing};
 use super::station::Station;
 use crate::link::{Job, RtEnd, TickSample};
 
+// The job is moved in once per rollout and never copied per tick; boxing it
+// would only add an allocation on the comms side.
+#[allow(clippy::large_enum_variant)]
 enum State<S> {
     Idle,
     Playing(Job<S>),
