@@ -23,42 +23,13 @@
 use std::path::Path;
 
 use serde::Deserialize;
+use skillmem_shared::config::{field_error, parse_toml, read_error};
 use skillmem_shared::msg::NodeId;
 use skillmem_transport::ZenohConfig;
-use thiserror::Error;
 
 use crate::rt::pacing::Pacing;
 
-/// A configuration that could not be used.
-#[derive(Debug, Error)]
-pub enum ConfigError {
-    /// The file could not be read.
-    #[error("{path}: {source}")]
-    Read {
-        /// File.
-        path: String,
-        /// Cause.
-        source: std::io::Error,
-    },
-    /// TOML syntax or an unknown/mistyped field (the message has line and column).
-    #[error("{path}: {message}")]
-    Parse {
-        /// File.
-        path: String,
-        /// What the parser said.
-        message: String,
-    },
-    /// A field has an invalid value.
-    #[error("{path}: field `{field}`: {message}")]
-    Field {
-        /// File.
-        path: String,
-        /// Field.
-        field: &'static str,
-        /// Why.
-        message: String,
-    },
-}
+pub use skillmem_shared::config::ConfigError;
 
 /// The plant an edge drives.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
@@ -155,15 +126,13 @@ pub struct EdgeConfig {
 impl EdgeConfig {
     /// Validates a parsed file; `path` names it in errors.
     pub fn validate(raw: RawEdgeConfig, path: &str) -> Result<Self, ConfigError> {
-        let field = |field, message: String| ConfigError::Field {
-            path: path.to_string(),
-            field,
-            message,
-        };
-        let id = NodeId::new(&raw.edge.id).map_err(|e| field("edge.id", e.to_string()))?;
-        let skill = NodeId::new(&raw.edge.skill).map_err(|e| field("edge.skill", e.to_string()))?;
+        let id =
+            NodeId::new(&raw.edge.id).map_err(|e| field_error(path, "edge.id", e.to_string()))?;
+        let skill = NodeId::new(&raw.edge.skill)
+            .map_err(|e| field_error(path, "edge.skill", e.to_string()))?;
         if !(1..=99).contains(&raw.realtime.priority) {
-            return Err(field(
+            return Err(field_error(
+                path,
                 "realtime.priority",
                 format!("{} is not in 1–99", raw.realtime.priority),
             ));
@@ -180,20 +149,13 @@ impl EdgeConfig {
 
     /// Parses and validates TOML text.
     pub fn from_toml(text: &str, path: &str) -> Result<Self, ConfigError> {
-        let raw: RawEdgeConfig = toml::from_str(text).map_err(|e| ConfigError::Parse {
-            path: path.to_string(),
-            message: e.to_string(),
-        })?;
-        Self::validate(raw, path)
+        Self::validate(parse_toml(text, path)?, path)
     }
 
     /// Reads, parses and validates a file.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
-            path: shown.clone(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path).map_err(|e| read_error(&shown, e))?;
         Self::from_toml(&text, &shown)
     }
 }

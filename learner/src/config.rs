@@ -21,40 +21,11 @@
 use std::path::Path;
 
 use serde::Deserialize;
+use skillmem_shared::config::{field_error, parse_toml, read_error};
 use skillmem_shared::msg::NodeId;
 use skillmem_transport::ZenohConfig;
-use thiserror::Error;
 
-/// A configuration that could not be used.
-#[derive(Debug, Error)]
-pub enum LearnerConfigError {
-    /// The file could not be read.
-    #[error("{path}: {source}")]
-    Read {
-        /// File.
-        path: String,
-        /// Cause.
-        source: std::io::Error,
-    },
-    /// TOML syntax, or an unknown or mistyped field.
-    #[error("{path}: {message}")]
-    Parse {
-        /// File.
-        path: String,
-        /// The parser's message (with line and column).
-        message: String,
-    },
-    /// A field has an invalid value.
-    #[error("{path}: field `{field}`: {message}")]
-    Field {
-        /// File.
-        path: String,
-        /// Field.
-        field: &'static str,
-        /// Why.
-        message: String,
-    },
-}
+pub use skillmem_shared::config::ConfigError as LearnerConfigError;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -134,27 +105,20 @@ pub struct LearnerConfig {
 impl LearnerConfig {
     /// Parses and validates TOML text; `path` names it in errors.
     pub fn from_toml(text: &str, path: &str) -> Result<Self, LearnerConfigError> {
-        let raw: RawLearnerConfig =
-            toml::from_str(text).map_err(|e| LearnerConfigError::Parse {
-                path: path.to_string(),
-                message: e.to_string(),
-            })?;
-        let field = |field, message: String| LearnerConfigError::Field {
-            path: path.to_string(),
-            field,
-            message,
-        };
-        let id = NodeId::new(&raw.learner.id).map_err(|e| field("learner.id", e.to_string()))?;
-        let skill =
-            NodeId::new(&raw.learner.skill).map_err(|e| field("learner.skill", e.to_string()))?;
+        let raw: RawLearnerConfig = parse_toml(text, path)?;
+        let id = NodeId::new(&raw.learner.id)
+            .map_err(|e| field_error(path, "learner.id", e.to_string()))?;
+        let skill = NodeId::new(&raw.learner.skill)
+            .map_err(|e| field_error(path, "learner.skill", e.to_string()))?;
         if skill.as_str() != "arm2" {
-            return Err(field(
+            return Err(field_error(
+                path,
                 "learner.skill",
                 format!("{skill:?} is not a skill this build knows (arm2)"),
             ));
         }
         if raw.session.min_edges == 0 {
-            return Err(field("session.min_edges", "must be at least 1".into()));
+            return Err(field_error(path, "session.min_edges", "must be at least 1"));
         }
         Ok(Self {
             id,
@@ -167,10 +131,7 @@ impl LearnerConfig {
     /// Reads, parses and validates a file.
     pub fn load(path: &Path) -> Result<Self, LearnerConfigError> {
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| LearnerConfigError::Read {
-            path: shown.clone(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path).map_err(|e| read_error(&shown, e))?;
         Self::from_toml(&text, &shown)
     }
 }

@@ -14,6 +14,7 @@
 //!
 //! See `ARCHITECTURE.md` at the repository root for how the pieces fit.
 
+pub mod config;
 pub mod dmp;
 pub mod keys;
 pub mod model;
