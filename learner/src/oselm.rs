@@ -132,11 +132,14 @@ impl Oselm {
         self.samples += 1;
     }
 
-    /// Writes the prediction `βᵀ h` (N) into `out`.
+    /// Writes the prediction `βᵀ h` (N) into `out` (the shared readout of
+    /// [`skillmem_shared::model::readout`]).
     pub fn predict(&self, h: &[f64], out: &mut [f64]) {
-        let hn = self.hidden;
-        for (n, o) in out.iter_mut().enumerate().take(self.outputs) {
-            *o = dot(&self.beta[n * hn..(n + 1) * hn], h);
+        for (o, v) in out
+            .iter_mut()
+            .zip(skillmem_shared::model::readout(&self.beta, h))
+        {
+            *o = v;
         }
     }
 }

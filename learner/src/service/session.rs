@@ -36,6 +36,18 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
+/// Joins scoped workers; the first error (or panic) wins.
+fn join_all(
+    workers: Vec<std::thread::ScopedJoinHandle<'_, anyhow::Result<()>>>,
+    what: &str,
+) -> anyhow::Result<()> {
+    for w in workers {
+        w.join()
+            .unwrap_or_else(|_| Err(anyhow::anyhow!("a {what} worker panicked")))?;
+    }
+    Ok(())
+}
+
 /// Learns `tasks` with `edges`; `progress` is called after each consolidation.
 pub fn train(
     service: &LearnerService,
@@ -85,13 +97,7 @@ pub fn train(
                 })
             })
             .collect();
-        workers
-            .into_iter()
-            .map(|w| {
-                w.join()
-                    .unwrap_or_else(|_| Err(anyhow::anyhow!("a training worker panicked")))
-            })
-            .collect::<anyhow::Result<Vec<()>>>()
+        join_all(workers, "training")
     })?;
     let mut r = result.into_inner().unwrap_or_else(PoisonError::into_inner);
     r.snapshots.sort_by_key(|m| m.version);
@@ -135,13 +141,7 @@ pub fn evaluate(
                 })
             })
             .collect();
-        workers
-            .into_iter()
-            .map(|w| {
-                w.join()
-                    .unwrap_or_else(|_| Err(anyhow::anyhow!("an evaluation worker panicked")))
-            })
-            .collect::<anyhow::Result<Vec<()>>>()
+        join_all(workers, "evaluation")
     })?;
     Ok(out.into_inner().unwrap_or_else(PoisonError::into_inner))
 }
