@@ -56,8 +56,6 @@ pub struct Counters {
     pub dropped_samples: AtomicU64,
     /// Rollouts completed.
     pub rollouts: AtomicU64,
-    /// True while a rollout plays.
-    pub busy: AtomicBool,
     /// Set by the comms side to stop the loop.
     pub stop: AtomicBool,
 }

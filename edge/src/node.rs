@@ -131,7 +131,7 @@ pub fn run(config: EdgeConfig, shutdown: Arc<AtomicBool>) -> anyhow::Result<()> 
         id: id.clone(),
         robot,
         comms,
-        maps: HashMap::new(),
+        maps: Vec::new(),
         references: HashMap::new(),
         pending: VecDeque::new(),
         exec_waiting: HashMap::new(),
@@ -192,7 +192,7 @@ struct Comms {
     id: NodeId,
     robot: Arm2Robot,
     comms: CommsEnd<Arm2Setup>,
-    maps: HashMap<u64, MapCache>,
+    maps: Vec<MapCache>,
     references: HashMap<u64, JointTrajectory>,
     pending: VecDeque<Job<Arm2Setup>>,
     exec_waiting: HashMap<u64, Responder<RolloutReport>>,
@@ -240,15 +240,15 @@ impl Comms {
             .get(&key)
             .cloned()
             .ok_or("reference cache")?;
-        // One map cache per DMP configuration (hash of its parameters).
-        let dmp_key = dmp.k_s.to_bits()
-            ^ (dmp.basis as u64).rotate_left(32)
-            ^ dmp.width_per_spacing.to_bits().rotate_left(7)
-            ^ dmp.fit_ridge.to_bits().rotate_left(13);
-        let maps = self
-            .maps
-            .entry(dmp_key)
-            .or_insert_with(|| MapCache::new(dmp.clone()));
+        // One map cache per DMP configuration (a skill has one; few ever exist).
+        let index = match self.maps.iter().position(|m| m.config() == dmp) {
+            Some(i) => i,
+            None => {
+                self.maps.push(MapCache::new(dmp.clone()));
+                self.maps.len() - 1
+            }
+        };
+        let maps = &mut self.maps[index];
         let map = maps
             .get(self.robot.control_samples(), self.robot.control_period_s())
             .map_err(|e| e.to_string())?;

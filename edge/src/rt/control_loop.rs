@@ -53,7 +53,6 @@ impl<T: Station> ControlLoop<T> {
             if let Ok(job) = self.end.jobs.pop() {
                 job.run.start_pose(&mut self.start);
                 self.station.begin(&job.setup, &self.start);
-                self.end.counters.busy.store(true, Ordering::Relaxed);
                 self.state = State::Playing(job);
             }
         }
@@ -70,7 +69,6 @@ impl<T: Station> ControlLoop<T> {
                     // Capacity 2 and at most one job in flight: never full.
                     let _ = self.end.done.push(job);
                     self.end.counters.rollouts.fetch_add(1, Ordering::Relaxed);
-                    self.end.counters.busy.store(false, Ordering::Relaxed);
                 }
             }
         }

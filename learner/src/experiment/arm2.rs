@@ -66,7 +66,6 @@ pub struct Arm2Runner {
     robot: Arm2Robot,
     maps: MapCache,
     references: HashMap<u64, JointTrajectory>,
-    rollouts: u64,
 }
 
 impl Arm2Runner {
@@ -77,7 +76,6 @@ impl Arm2Runner {
             robot,
             maps: MapCache::new(dmp),
             references: HashMap::new(),
-            rollouts: 0,
         }
     }
 
@@ -85,12 +83,6 @@ impl Arm2Runner {
     #[must_use]
     pub fn robot(&self) -> &Arm2Robot {
         &self.robot
-    }
-
-    /// Rollouts executed so far.
-    #[must_use]
-    pub fn rollouts(&self) -> u64 {
-        self.rollouts
     }
 
     fn run(&mut self, task: &Task, theta: &Theta) -> Result<RolloutRecord, Arm2Error> {
@@ -104,7 +96,6 @@ impl Arm2Runner {
             .maps
             .get(self.robot.control_samples(), self.robot.control_period_s())?;
         let u_ffwd = map.decode(theta);
-        self.rollouts += 1;
         self.robot.execute_reference(reference, load, &u_ffwd)
     }
 }
