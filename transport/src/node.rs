@@ -104,6 +104,25 @@ pub fn validate_config_file(path: &std::path::Path) -> Result<(), TransportError
         })
 }
 
+/// A `tls/` endpoint in a build without the `tls` feature is refused here,
+/// with the fix, rather than by zenoh's "unsupported protocol" later.
+fn require_tls_support(config: &Config) -> Result<(), TransportError> {
+    if cfg!(feature = "tls") {
+        return Ok(());
+    }
+    for key in ["listen/endpoints", "connect/endpoints"] {
+        if config.get_json(key).is_ok_and(|j| j.contains("\"tls/")) {
+            return Err(TransportError::Config {
+                what: key.to_string(),
+                message: "has a tls/ endpoint, but this build has no TLS: \
+                          build with `--features tls` (deploy/README.md)"
+                    .to_string(),
+            });
+        }
+    }
+    Ok(())
+}
+
 impl Node {
     pub(crate) fn session(&self) -> &Session {
         &self.session
@@ -147,6 +166,7 @@ impl Node {
             c.insert_json5("scouting/multicast/enabled", on)
                 .map_err(|e| cfg_err("multicast_scouting", e))?;
         }
+        require_tls_support(&c)?;
         let session = zenoh::open(c).wait().map_err(z)?;
         Ok(Self { session })
     }

@@ -1,0 +1,27 @@
+//! A build without the `tls` feature refuses a `tls/` endpoint up front, naming
+//! the field and the fix (no session is opened, no port bound).
+
+#![cfg(not(feature = "tls"))]
+
+use skillmem_transport::{Node, TransportError, ZenohConfig};
+
+#[test]
+fn tls_endpoint_without_the_feature_names_field_and_fix() {
+    let mut config = ZenohConfig::loopback(17590, &[]);
+    config.connect = vec!["tls/127.0.0.1:17591".to_string()];
+    let Err(err) = Node::open(&config) else {
+        panic!("a tls/ endpoint opened without the tls feature");
+    };
+    assert!(matches!(err, TransportError::Config { .. }), "{err}");
+    let text = err.to_string();
+    assert!(text.contains("connect/endpoints"), "{text}");
+    assert!(text.contains("--features tls"), "{text}");
+}
+
+#[test]
+fn tcp_endpoints_are_not_refused_by_the_gate() {
+    // Port 0: the OS picks one, so the test cannot clash with another.
+    let config = ZenohConfig::loopback(0, &[]);
+    let node = Node::open(&config).expect("tcp loopback session");
+    node.close().expect("close");
+}
