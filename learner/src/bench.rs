@@ -3,14 +3,17 @@
 //! **hop** — the θ hop learner → edge beside a raw zenoh ping-pong, in the
 //! same run, same session configuration (peer, loopback, multicast off):
 //! * raw: a `bench-pong` process echoes raw bytes of the size of an encoded
-//!   arm2 [`RolloutCommand`] ([`skillmem_transport::Node::raw_ping`]);
+//!   arm2 [`RolloutCommand`] ([`skillmem_transport::RawPinger`]), timed as
+//!   zenoh's `z_ping` times it (put → reply in the calling thread);
 //!   one-way = RTT / 2;
 //! * θ: a real edge process gets a `RolloutCommand` (θ of 2 × 22) whose task
 //!   is out of range, so its comms thread decodes and validates it and
 //!   answers at once with a `Failed` report: the full command path of the
 //!   edge, both ways through skillmem's keys and codec; one-way = RTT / 2.
 //!
-//! Each back to back and at 100 Hz; medians and 99th percentiles in µs.
+//! Raw and θ round trips alternate, back to back and at 100 Hz, so that
+//! both see the same moments of a noisy machine; medians and 99th
+//! percentiles in µs.
 //!
 //! **rt** — the 1 kHz realtime loop while the learner trains: one edge in
 //! realtime pacing trains tasks for `seconds`, optionally beside `load_edges`
@@ -119,6 +122,7 @@ pub fn hop(port: u16, count: usize) -> anyhow::Result<Vec<HopRow>> {
             dmp: dmp.clone(),
         })?
         .len();
+        let mut pinger = node.raw_pinger("skillmem/bench/raw", size)?;
         let mut rows = Vec::new();
         for (rate, interval) in [
             ("back to back", Duration::ZERO),
@@ -129,23 +133,32 @@ pub fn hop(port: u16, count: usize) -> anyhow::Result<Vec<HopRow>> {
             } else {
                 count.min(500)
             };
-            let raw = node.raw_ping("skillmem/bench/raw", size, n, interval)?;
-            let mut rtts = Vec::with_capacity(n);
+            // Raw and θ round trips alternate, one per interval, so that both
+            // see the same machine; the first tenth of each warms up.
+            let (mut raw, mut rtts) = (Vec::with_capacity(n), Vec::with_capacity(n));
             let mut next = Instant::now();
-            for i in 0..n + n / 10 {
+            for i in 0..2 * (n + n / 10) {
                 if !interval.is_zero() {
                     next += interval;
                     if let Some(w) = next.checked_duration_since(Instant::now()) {
                         std::thread::sleep(w);
                     }
                 }
-                let sent = Instant::now();
-                match link.rollout(&edge, &bad, &theta, &dmp) {
-                    Err(RemoteError::Refused { .. }) => {}
-                    other => anyhow::bail!("expected a refusal, got {other:?}"),
-                }
-                if i >= n / 10 {
-                    rtts.push(sent.elapsed());
+                let keep = i / 2 >= n / 10;
+                if i % 2 == 0 {
+                    let rtt = pinger.round_trip()?;
+                    if keep {
+                        raw.push(rtt);
+                    }
+                } else {
+                    let sent = Instant::now();
+                    match link.rollout(&edge, &bad, &theta, &dmp) {
+                        Err(RemoteError::Refused { .. }) => {}
+                        other => anyhow::bail!("expected a refusal, got {other:?}"),
+                    }
+                    if keep {
+                        rtts.push(sent.elapsed());
+                    }
                 }
             }
             rows.push(HopRow {

@@ -24,4 +24,5 @@ mod raw;
 
 pub use config::{ZenohConfig, ZenohMode};
 pub use node::{validate_config_file, Handle, Node, Publisher, Qos, Responder, TransportError};
+pub use raw::RawPinger;
 pub use skillmem_shared::keys::{Liveliness, Query, Topic};

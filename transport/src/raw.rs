@@ -3,8 +3,10 @@
 //! The `z_ping`/`z_pong` idiom on raw bytes, without skillmem's keys or
 //! codec: the pong side republishes every sample of `<prefix>/ping` on
 //! `<prefix>/pong` from inside the subscriber callback; the ping side
-//! publishes a payload and waits for it to come back. Same session
-//! configuration as the system's own traffic ([`crate::Node::open`]).
+//! publishes a payload and waits for it to come back, one round trip at a
+//! time, so that a benchmark can interleave it with the system's own round
+//! trips. Same session configuration as the system's own traffic
+//! ([`crate::Node::open`]).
 
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -39,21 +41,19 @@ impl Node {
         Ok(Handle::new(sub))
     }
 
-    /// Round-trip times of `count` pings of `payload_len` bytes, one every
-    /// `interval` (zero: back to back). Waits for the pong side first.
-    pub fn raw_ping(
+    /// A pinger on `<prefix>/ping` → `<prefix>/pong` with payloads of
+    /// `payload_len` bytes; waits (≤ 10 s) until the pong side is matched.
+    pub fn raw_pinger(
         &self,
         prefix: &str,
         payload_len: usize,
-        count: usize,
-        interval: Duration,
-    ) -> Result<Vec<Duration>, TransportError> {
+    ) -> Result<RawPinger, TransportError> {
         let (tx, rx) = mpsc::channel();
-        let _sub = self
+        let subscriber = self
             .session()
             .declare_subscriber(format!("{prefix}/pong"))
             .callback(move |_| {
-                let _ = tx.send(Instant::now());
+                let _ = tx.send(());
             })
             .wait()
             .map_err(z)?;
@@ -73,26 +73,32 @@ impl Node {
             }
             std::thread::sleep(Duration::from_millis(2));
         }
-        let payload = vec![0xA5u8; payload_len];
-        let mut rtts = Vec::with_capacity(count);
-        let mut next = Instant::now();
-        for i in 0..count + count / 10 {
-            if !interval.is_zero() {
-                next += interval;
-                if let Some(wait) = next.checked_duration_since(Instant::now()) {
-                    std::thread::sleep(wait);
-                }
-            }
-            let sent = Instant::now();
-            publisher.put(payload.clone()).wait().map_err(z)?;
-            let back = rx
-                .recv_timeout(Duration::from_secs(5))
-                .map_err(|_| TransportError::Zenoh("pong lost".into()))?;
-            // The first tenth warms up.
-            if i >= count / 10 {
-                rtts.push(back - sent);
-            }
-        }
-        Ok(rtts)
+        Ok(RawPinger {
+            publisher,
+            replies: rx,
+            payload: vec![0xA5u8; payload_len],
+            _subscriber: Handle::new(subscriber),
+        })
+    }
+}
+
+/// The ping side of the raw ping-pong ([`Node::raw_pinger`]).
+pub struct RawPinger {
+    publisher: zenoh::pubsub::Publisher<'static>,
+    replies: mpsc::Receiver<()>,
+    payload: Vec<u8>,
+    _subscriber: Handle,
+}
+
+impl RawPinger {
+    /// One round trip, timed as zenoh's own `z_ping` times it: from just
+    /// before the `put` to the reply in the calling thread (≤ 5 s).
+    pub fn round_trip(&mut self) -> Result<Duration, TransportError> {
+        let sent = Instant::now();
+        self.publisher.put(self.payload.clone()).wait().map_err(z)?;
+        self.replies
+            .recv_timeout(Duration::from_secs(5))
+            .map_err(|_| TransportError::Zenoh("pong lost".into()))?;
+        Ok(sent.elapsed())
     }
 }
