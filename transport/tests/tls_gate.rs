@@ -25,3 +25,20 @@ fn tcp_endpoints_are_not_refused_by_the_gate() {
     let node = Node::open(&config).expect("tcp loopback session");
     node.close().expect("close");
 }
+
+#[test]
+fn the_router_deployment_config_needs_the_tls_build() {
+    let file =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy/zenoh/client.json5");
+    let config = ZenohConfig {
+        config_file: Some(file),
+        mode: skillmem_transport::ZenohMode::Client,
+        listen: vec![],
+        connect: vec![],
+        multicast_scouting: false,
+    };
+    let Err(err) = Node::open(&config) else {
+        panic!("deploy/zenoh/client.json5 opened without the tls feature");
+    };
+    assert!(err.to_string().contains("--features tls"), "{err}");
+}
