@@ -19,7 +19,10 @@
 //! realtime pacing trains tasks for `seconds`, optionally beside `load_edges`
 //! max-pacing edges that train too (a saturating load); the realtime edge's
 //! status gives ticks, overruns, period error p50 / p99 / max and the
-//! scheduling it obtained.
+//! scheduling it obtained. Beside it, on the same CPU one priority lower, a
+//! bare sleeper with the same period and no work counts the wake-ups that
+//! come a period late: the platform's share, in the same run (as the raw
+//! ping-pong is the hop's).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -27,6 +30,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use skillmem_edge::robot::shapes::ShapeFamily;
+use skillmem_edge::rt::scheduling::request_realtime;
 use skillmem_shared::dmp::{DmpConfig, Theta};
 use skillmem_shared::keys;
 use skillmem_shared::msg::{EdgeStatus, NodeId, RolloutCommand, RolloutId};
@@ -174,11 +178,55 @@ pub fn hop(port: u16, count: usize) -> anyhow::Result<Vec<HopRow>> {
     result
 }
 
+/// Wake-ups of a bare sleeper with the edge loop's period, beside it: the
+/// platform's share of the overruns, measured in the same run.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Baseline {
+    /// Periods waited.
+    pub ticks: u64,
+    /// Wake-ups one period or more late (each would be an overrun of the loop).
+    pub late: u64,
+    /// Latest wake-up, µs.
+    pub max_late_us: u64,
+}
+
+/// Priority of the baseline sleeper: one below the edge's default (80), so
+/// that it never delays the loop it is compared with.
+const BASELINE_PRIORITY: u8 = 79;
+
+/// Sleeps to deadlines `period` apart until `stop`, on the realtime CPU at
+/// [`BASELINE_PRIORITY`], without spinning and without work (as `cyclictest`
+/// does); a wake-up one period late restarts the schedule, as the loop's does.
+fn baseline(stop: &AtomicBool, period: Duration) -> (Baseline, String) {
+    let scheduling = request_realtime(BASELINE_PRIORITY, false);
+    let mut b = Baseline::default();
+    let mut next = Instant::now() + period;
+    while !stop.load(Ordering::Relaxed) {
+        if let Some(wait) = next.checked_duration_since(Instant::now()) {
+            std::thread::sleep(wait);
+        }
+        let now = Instant::now();
+        let late = now.saturating_duration_since(next);
+        b.ticks += 1;
+        b.max_late_us = b
+            .max_late_us
+            .max(u64::try_from(late.as_micros()).unwrap_or(u64::MAX));
+        next += period;
+        if late >= period {
+            b.late += 1;
+            next = now + period;
+        }
+    }
+    (b, scheduling)
+}
+
 /// Result of the realtime-loop benchmark.
 #[derive(Clone, Debug)]
 pub struct RtResult {
     /// The realtime edge's status at the end.
     pub status: EdgeStatus,
+    /// The bare sleeper beside it, and the scheduling it obtained.
+    pub baseline: (Baseline, String),
     /// Rollouts trained during the run.
     pub rollouts: u64,
     /// Seconds run.
@@ -206,7 +254,7 @@ pub fn rt(port: u16, seconds: u64, load_edges: usize) -> anyhow::Result<RtResult
     let rt_id = NodeId::new("rt-1")?;
     // Each edge trains in its own thread, one task per session, so the
     // max-pacing edge keeps the machine busy all the time.
-    std::thread::scope(|s| -> anyhow::Result<()> {
+    let baseline = std::thread::scope(|s| -> anyhow::Result<(Baseline, String)> {
         let trainers: Vec<_> = live
             .iter()
             .enumerate()
@@ -226,13 +274,16 @@ pub fn rt(port: u16, seconds: u64, load_edges: usize) -> anyhow::Result<RtResult
                 })
             })
             .collect();
+        let sleeper = s.spawn(|| baseline(&stop, Duration::from_millis(1)));
         std::thread::sleep(Duration::from_secs(seconds));
         stop.store(true, Ordering::Relaxed);
         for t in trainers {
             t.join()
                 .map_err(|_| anyhow::anyhow!("trainer panicked"))??;
         }
-        Ok(())
+        sleeper
+            .join()
+            .map_err(|_| anyhow::anyhow!("baseline sleeper panicked"))
     })?;
     let seconds_run = start.elapsed().as_secs_f64();
     let skill = NodeId::new("arm2")?;
@@ -247,6 +298,7 @@ pub fn rt(port: u16, seconds: u64, load_edges: usize) -> anyhow::Result<RtResult
     let rollouts = service.link().rollouts_per_edge().values().sum();
     Ok(RtResult {
         status,
+        baseline,
         rollouts,
         seconds: seconds_run,
     })

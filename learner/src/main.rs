@@ -306,6 +306,14 @@ fn main() -> anyhow::Result<()> {
                 t.tick_p99_us,
                 r.status.scheduling
             );
+            let (b, scheduling) = &r.baseline;
+            println!(
+                "bare sleeper beside it (same period, no work; {scheduling}): {} wake-ups, {} a period or more late ({:.2} per 10,000), latest {} µs",
+                b.ticks,
+                b.late,
+                b.late as f64 * 1e4 / b.ticks.max(1) as f64,
+                b.max_late_us
+            );
             Ok(())
         }
         Command::Demo {
