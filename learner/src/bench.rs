@@ -30,6 +30,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use skillmem_edge::robot::shapes::ShapeFamily;
+use skillmem_edge::rt::pacing::Pacer;
 use skillmem_edge::rt::scheduling::request_realtime;
 use skillmem_shared::dmp::{DmpConfig, Theta};
 use skillmem_shared::keys;
@@ -180,44 +181,40 @@ pub fn hop(port: u16, count: usize) -> anyhow::Result<Vec<HopRow>> {
 
 /// Wake-ups of a bare sleeper with the edge loop's period, beside it: the
 /// platform's share of the overruns, measured in the same run.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct Baseline {
     /// Periods waited.
     pub ticks: u64,
-    /// Wake-ups one period or more late (each would be an overrun of the loop).
+    /// Wake-ups that missed the next deadline: overruns by the loop's own
+    /// definition ([`Pacer::advance`]), with no work in the tick.
     pub late: u64,
     /// Latest wake-up, µs.
     pub max_late_us: u64,
+    /// The scheduling the sleeper obtained.
+    pub scheduling: String,
 }
 
 /// Priority of the baseline sleeper: one below the edge's default (80), so
 /// that it never delays the loop it is compared with.
 const BASELINE_PRIORITY: u8 = 79;
 
-/// Sleeps to deadlines `period` apart until `stop`, on the realtime CPU at
-/// [`BASELINE_PRIORITY`], without spinning and without work (as `cyclictest`
-/// does); a wake-up one period late restarts the schedule, as the loop's does.
-fn baseline(stop: &AtomicBool, period: Duration) -> (Baseline, String) {
-    let scheduling = request_realtime(BASELINE_PRIORITY, false);
-    let mut b = Baseline::default();
-    let mut next = Instant::now() + period;
+/// The loop's pacer without spin (as `cyclictest` sleeps) and without work,
+/// on the realtime CPU at [`BASELINE_PRIORITY`], until `stop`.
+fn baseline(stop: &AtomicBool, period: Duration) -> Baseline {
+    let mut b = Baseline {
+        scheduling: request_realtime(BASELINE_PRIORITY, false),
+        ..Baseline::default()
+    };
+    let mut pacer = Pacer::with_spin(period, Duration::ZERO);
     while !stop.load(Ordering::Relaxed) {
-        if let Some(wait) = next.checked_duration_since(Instant::now()) {
-            std::thread::sleep(wait);
-        }
-        let now = Instant::now();
-        let late = now.saturating_duration_since(next);
+        let (_, late_ns) = pacer.wait();
         b.ticks += 1;
-        b.max_late_us = b
-            .max_late_us
-            .max(u64::try_from(late.as_micros()).unwrap_or(u64::MAX));
-        next += period;
-        if late >= period {
+        b.max_late_us = b.max_late_us.max(late_ns / 1000);
+        if pacer.advance(Instant::now()) {
             b.late += 1;
-            next = now + period;
         }
     }
-    (b, scheduling)
+    b
 }
 
 /// Result of the realtime-loop benchmark.
@@ -225,8 +222,8 @@ fn baseline(stop: &AtomicBool, period: Duration) -> (Baseline, String) {
 pub struct RtResult {
     /// The realtime edge's status at the end.
     pub status: EdgeStatus,
-    /// The bare sleeper beside it, and the scheduling it obtained.
-    pub baseline: (Baseline, String),
+    /// The bare sleeper beside it.
+    pub baseline: Baseline,
     /// Rollouts trained during the run.
     pub rollouts: u64,
     /// Seconds run.
@@ -254,7 +251,7 @@ pub fn rt(port: u16, seconds: u64, load_edges: usize) -> anyhow::Result<RtResult
     let rt_id = NodeId::new("rt-1")?;
     // Each edge trains in its own thread, one task per session, so the
     // max-pacing edge keeps the machine busy all the time.
-    let baseline = std::thread::scope(|s| -> anyhow::Result<(Baseline, String)> {
+    let baseline = std::thread::scope(|s| -> anyhow::Result<Baseline> {
         let trainers: Vec<_> = live
             .iter()
             .enumerate()

@@ -263,6 +263,11 @@ fn serve_until(service: &LearnerService, shutdown: &AtomicBool) {
     }
 }
 
+/// `count` per 10,000 of `ticks`.
+fn per_10k(count: u64, ticks: u64) -> f64 {
+    count as f64 * 1e4 / ticks.max(1) as f64
+}
+
 fn main() -> anyhow::Result<()> {
     init_log();
     match Cli::parse().command {
@@ -298,7 +303,7 @@ fn main() -> anyhow::Result<()> {
                 r.rollouts,
                 t.ticks,
                 t.overruns,
-                t.overruns as f64 * 1e4 / t.ticks.max(1) as f64,
+                per_10k(t.overruns, t.ticks),
                 t.period_error_p50_us,
                 t.period_error_p99_us,
                 t.period_error_max_us,
@@ -306,12 +311,13 @@ fn main() -> anyhow::Result<()> {
                 t.tick_p99_us,
                 r.status.scheduling
             );
-            let (b, scheduling) = &r.baseline;
+            let b = &r.baseline;
             println!(
-                "bare sleeper beside it (same period, no work; {scheduling}): {} wake-ups, {} a period or more late ({:.2} per 10,000), latest {} µs",
+                "bare sleeper beside it (same period, no work; {}): {} wake-ups, {} missed the next deadline ({:.2} per 10,000), latest {} µs",
+                b.scheduling,
                 b.ticks,
                 b.late,
-                b.late as f64 * 1e4 / b.ticks.max(1) as f64,
+                per_10k(b.late, b.ticks),
                 b.max_late_us
             );
             Ok(())

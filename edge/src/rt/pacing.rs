@@ -29,15 +29,25 @@ pub enum Pacing {
 #[derive(Debug)]
 pub struct Pacer {
     period: Duration,
+    spin: Duration,
     next: Instant,
 }
 
 impl Pacer {
-    /// A pacer whose first deadline is one period from now.
+    /// A pacer whose first deadline is one period from now, spinning the
+    /// last [`SPIN_US`] µs before each.
     #[must_use]
     pub fn new(period: Duration) -> Self {
+        Self::with_spin(period, Duration::from_micros(SPIN_US))
+    }
+
+    /// The same with another spin; zero sleeps all the way, as `cyclictest`
+    /// does (the benchmark's baseline sleeper).
+    #[must_use]
+    pub fn with_spin(period: Duration, spin: Duration) -> Self {
         Self {
             period,
+            spin,
             next: Instant::now() + period,
         }
     }
@@ -45,7 +55,7 @@ impl Pacer {
     /// Waits for the next deadline; returns the wake-up time and the period
     /// error in ns (how late it woke).
     pub fn wait(&mut self) -> (Instant, u64) {
-        let spin = Duration::from_micros(SPIN_US);
+        let spin = self.spin;
         let now = Instant::now();
         if self.next > now + spin {
             std::thread::sleep(self.next - now - spin);
