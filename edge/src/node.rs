@@ -8,11 +8,13 @@
 //! memory (model versions from the learner; the latest one queried at start
 //! for a late joiner), answers `exec` queries by running PS(τ) from that copy
 //! (so an edge works while the learner is away), answers the JSON status
-//! query, and publishes loop telemetry once a second.
+//! query (and pushes the same JSON on that key when the model version, the
+//! rollout count or idle/busy change), and publishes loop telemetry once a
+//! second.
 //!
 //! Declarations: liveliness `alive/edge/<id>`, subscriber `edge/<id>/cmd` and
-//! `model`, publisher `edge/<id>/record` (reliable) and `edge/<id>/telemetry`
-//! (drop), queryables `edge/<id>/exec` and `status/<id>` (see
+//! `model`, publishers `edge/<id>/record` and `status/<id>` (reliable) and
+//! `edge/<id>/telemetry` (drop), queryables `edge/<id>/exec` and `status/<id>` (see
 //! [`skillmem_shared::keys`]).
 
 use std::borrow::Cow;
@@ -125,6 +127,7 @@ pub fn run(config: EdgeConfig, shutdown: Arc<AtomicBool>) -> anyhow::Result<()> 
             s.and_then(|s| wire::to_json(&s).ok()).unwrap_or_default()
         })?
     };
+    let status_changes = node.json_publisher(&keys::status(&skill, &id))?;
     let _token = node.token(&keys::alive_edge(&skill, &id))?;
 
     let mut comms_side = Comms {
@@ -150,6 +153,7 @@ pub fn run(config: EdgeConfig, shutdown: Arc<AtomicBool>) -> anyhow::Result<()> 
     }
 
     let mut last_telemetry = Instant::now();
+    let mut published: Option<Headline> = None;
     while !shutdown.load(Ordering::Relaxed) {
         // Busy while any job is queued or with the control thread (it may not
         // have popped it yet): poll for its return at the busy rate.
@@ -167,16 +171,25 @@ pub fn run(config: EdgeConfig, shutdown: Arc<AtomicBool>) -> anyhow::Result<()> 
             Err(RecvTimeoutError::Disconnected) => break,
         }
         comms_side.pump(&records);
-        if last_telemetry.elapsed() >= Duration::from_secs(1) {
+        let second = last_telemetry.elapsed() >= Duration::from_secs(1);
+        if second {
             last_telemetry = Instant::now();
             let timing = comms_side.timing.snapshot(&counters);
             comms_side.last_timing = timing;
             let _ = telemetry.put(&timing);
+        }
+        let now = comms_side.headline(&counters);
+        if second || published != Some(now) {
             if let Ok(mut s) = status.lock() {
-                s.timing = timing;
-                s.rollouts = Counters::get(&counters.rollouts);
-                s.model_version = comms_side.model.as_ref().map_or(0, |m| m.version);
-                s.state = if busy { "busy".into() } else { "idle".into() };
+                now.write_to(&mut s);
+                s.timing = comms_side.last_timing;
+                // Pushed on change (not for timing alone: that is telemetry).
+                if published != Some(now) {
+                    if let Ok(json) = wire::to_json(&*s) {
+                        let _ = status_changes.put(json);
+                    }
+                    published = Some(now);
+                }
             }
         }
     }
@@ -185,6 +198,22 @@ pub fn run(config: EdgeConfig, shutdown: Arc<AtomicBool>) -> anyhow::Result<()> 
     drop((_cmd, _model, _exec, _status, _token));
     let _ = node.close();
     Ok(())
+}
+
+/// The part of the status whose changes are pushed on `status/<id>`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Headline {
+    model_version: u64,
+    rollouts: u64,
+    busy: bool,
+}
+
+impl Headline {
+    fn write_to(self, s: &mut EdgeStatus) {
+        s.model_version = self.model_version;
+        s.rollouts = self.rollouts;
+        s.state = if self.busy { "busy" } else { "idle" }.into();
+    }
 }
 
 /// The comms thread's state.
@@ -207,6 +236,14 @@ struct Comms {
 }
 
 impl Comms {
+    fn headline(&self, counters: &Counters) -> Headline {
+        Headline {
+            model_version: self.model.as_ref().map_or(0, |m| m.version),
+            rollouts: Counters::get(&counters.rollouts),
+            busy: self.in_flight > 0 || !self.pending.is_empty(),
+        }
+    }
+
     fn build(
         &mut self,
         tag: JobTag,

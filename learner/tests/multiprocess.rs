@@ -6,7 +6,7 @@
 //! liveliness or a reply, bounded in time — never a sleep to synchronise.
 
 use std::path::PathBuf;
-use std::sync::Arc;
+use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
 
 use skillmem_edge::robot::shapes::ShapeFamily;
@@ -51,28 +51,38 @@ fn tasks(n: usize) -> Vec<Task> {
         .collect()
 }
 
-/// Polls an edge's JSON status until `ready` holds (bounded).
+/// Waits until an edge's JSON status satisfies `ready` (bounded): subscribes
+/// to its pushed changes, then asks once for the state before the
+/// subscription, then waits for changes — no polling.
 fn wait_status(
     node: &Node,
     edge: &NodeId,
     ready: impl Fn(&EdgeStatus) -> bool,
 ) -> Option<EdgeStatus> {
-    let skill = NodeId::new("arm2").expect("valid");
+    let key = keys::status(&NodeId::new("arm2").expect("valid"), edge);
+    let (tx, rx) = mpsc::channel();
+    let _changes = node
+        .subscribe_raw(&key, move |json| {
+            let _ = tx.send(json);
+        })
+        .expect("subscribe");
     let deadline = Instant::now() + Duration::from_secs(20);
-    while Instant::now() < deadline {
-        let replies = node
-            .query_raw(&keys::status(&skill, edge), Duration::from_millis(500))
-            .expect("query");
-        if let Some(s) = replies
-            .iter()
-            .filter_map(|b| wire::from_json::<EdgeStatus>(b).ok())
-            .find(|s| ready(s))
+    let current = node.query_raw(&key, Duration::from_secs(2)).expect("query");
+    let mut seen = current.into_iter();
+    loop {
+        let json = match seen.next() {
+            Some(json) => json,
+            None => rx
+                .recv_timeout(deadline.saturating_duration_since(Instant::now()))
+                .ok()?,
+        };
+        if let Some(s) = wire::from_json::<EdgeStatus>(&json)
+            .ok()
+            .filter(|s| ready(s))
         {
             return Some(s);
         }
-        std::thread::sleep(Duration::from_millis(50));
     }
-    None
 }
 
 #[test]
@@ -83,8 +93,38 @@ fn two_edges_train_one_memory_and_both_contribute() {
     let live = service.link().wait_for_edges(2, WAIT);
     assert_eq!(live.len(), 2, "edges alive: {live:?}");
     service.greet_new_edges();
+    // The first edge's pushed status changes, collected during the session.
+    let skill = NodeId::new("arm2").expect("valid");
+    let (tx, pushed) = mpsc::channel();
+    let _pushes = service
+        .link()
+        .node()
+        .subscribe_raw(&keys::status(&skill, &edges.ids()[0]), move |json| {
+            let _ = tx.send(json);
+        })
+        .expect("subscribe");
     let result = train(&service, tasks(4), &live, &|_, _| {}).expect("session");
     assert_eq!(result.snapshots.last().map(|m| m.version), Some(4));
+    // Every consolidated version reached the edge as a pushed change, with
+    // its rollout count never going back.
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let mut versions = Vec::new();
+    let mut rollouts = 0;
+    while versions.last() != Some(&4) {
+        let json = pushed
+            .recv_timeout(deadline.saturating_duration_since(Instant::now()))
+            .expect("a pushed status before the deadline");
+        let s: EdgeStatus = wire::from_json(&json).expect("json");
+        assert!(s.rollouts >= rollouts, "rollouts went back: {s:?}");
+        rollouts = s.rollouts;
+        if versions.last() != Some(&s.model_version) {
+            versions.push(s.model_version);
+        }
+    }
+    assert!(
+        [1, 2, 3, 4].iter().all(|v| versions.contains(v)),
+        "pushed versions {versions:?}"
+    );
     let per_edge = service.link().rollouts_per_edge();
     for e in edges.ids() {
         assert!(
@@ -98,7 +138,6 @@ fn two_edges_train_one_memory_and_both_contribute() {
         assert!(s.is_some(), "{e} never reported model version 4");
     }
     // The learner's status is JSON any client can read.
-    let skill = NodeId::new("arm2").expect("valid");
     let raw = service
         .link()
         .node()

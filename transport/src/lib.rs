@@ -11,7 +11,9 @@
 //! thread — a publisher blocked for 5 s closes the transport); telemetry with
 //! `Drop`. Start-up races (a `put` before the subscriber is known is lost, a
 //! `get` before the queryable is known returns nothing) are handled by
-//! [`Publisher::wait_matching`] and [`Node::wait_queryable`], bounded in time.
+//! [`Publisher::wait_matching`] and [`Node::wait_queryable`], bounded in time and
+//! driven by zenoh's matching listeners (no polling). JSON status documents
+//! (queried, and pushed on change) are raw bytes here (`json.rs`).
 //!
 //! Default deployment: peer mode, explicit `tcp/127.0.0.1:PORT` endpoints,
 //! multicast scouting off, no router ([`ZenohConfig::loopback`]). Since zenoh
@@ -19,10 +21,13 @@
 //! connects to every other (or to one router).
 
 mod config;
+mod json;
+mod matching;
 mod node;
 mod raw;
 
 pub use config::{ZenohConfig, ZenohMode};
+pub use json::JsonPublisher;
 pub use node::{validate_config_file, Handle, Node, Publisher, Qos, Responder, TransportError};
 pub use raw::RawPinger;
 pub use skillmem_shared::keys::{Liveliness, Query, Topic};

@@ -1,7 +1,7 @@
 //! A zenoh session with skillmem's typed operations.
 
 use std::marker::PhantomData;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use skillmem_shared::keys::{self, Liveliness, Query, Topic};
 use skillmem_shared::msg::NodeId;
@@ -32,7 +32,7 @@ pub enum TransportError {
     Wire(#[from] WireError),
 }
 
-fn z(e: zenoh::Error) -> TransportError {
+pub(crate) fn z(e: zenoh::Error) -> TransportError {
     TransportError::Zenoh(e.to_string())
 }
 
@@ -61,7 +61,7 @@ pub struct Node {
 
 /// A publisher of messages of type `M`.
 pub struct Publisher<M> {
-    inner: zenoh::pubsub::Publisher<'static>,
+    pub(crate) inner: zenoh::pubsub::Publisher<'static>,
     _message: PhantomData<fn(M)>,
 }
 
@@ -74,24 +74,6 @@ pub struct Responder<Rep> {
 fn json_list(items: &[String]) -> String {
     let quoted: Vec<String> = items.iter().map(|s| format!("{s:?}")).collect();
     format!("[{}]", quoted.join(","))
-}
-
-/// Polls `ready` until it holds or `timeout` passes (a bounded wait on a
-/// condition, not a sleep to synchronise).
-fn wait_until(
-    timeout: Duration,
-    mut ready: impl FnMut() -> Result<bool, TransportError>,
-) -> Result<bool, TransportError> {
-    let start = Instant::now();
-    loop {
-        if ready()? {
-            return Ok(true);
-        }
-        if start.elapsed() >= timeout {
-            return Ok(false);
-        }
-        std::thread::sleep(Duration::from_millis(2));
-    }
 }
 
 /// Parses a zenoh JSON5 configuration file as zenoh would (syntax and schema).
@@ -241,23 +223,6 @@ impl Node {
         Ok(Handle(Box::new(queryable)))
     }
 
-    /// Answers queries on `key` with the JSON `f` returns (status replies;
-    /// any payload of the query is ignored).
-    pub fn serve_json<F>(&self, key: &str, f: F) -> Result<Handle, TransportError>
-    where
-        F: Fn() -> Vec<u8> + Send + Sync + 'static,
-    {
-        let queryable = self
-            .session
-            .declare_queryable(key.to_string())
-            .callback(move |q| {
-                let _ = q.reply(q.key_expr().clone(), f()).wait();
-            })
-            .wait()
-            .map_err(z)?;
-        Ok(Handle(Box::new(queryable)))
-    }
-
     /// Sends a query and collects every reply until `timeout`.
     pub fn query<Req: Message, Rep: Message>(
         &self,
@@ -286,39 +251,6 @@ impl Node {
             });
         }
         Ok(out)
-    }
-
-    /// Sends a query without payload and returns the raw replies (JSON status).
-    pub fn query_raw(&self, key: &str, timeout: Duration) -> Result<Vec<Vec<u8>>, TransportError> {
-        let replies = self
-            .session
-            .get(key.to_string())
-            .timeout(timeout)
-            .wait()
-            .map_err(z)?;
-        let mut out = Vec::new();
-        while let Ok(reply) = replies.recv() {
-            if let Ok(sample) = reply.result() {
-                out.push(sample.payload().to_bytes().into_owned());
-            }
-        }
-        Ok(out)
-    }
-
-    /// Waits until a queryable matching `query` is known, at most `timeout`.
-    pub fn wait_queryable<Req, Rep>(
-        &self,
-        query: &Query<Req, Rep>,
-        timeout: Duration,
-    ) -> Result<bool, TransportError> {
-        let querier = self
-            .session
-            .declare_querier(query.key().to_string())
-            .wait()
-            .map_err(z)?;
-        wait_until(timeout, || {
-            Ok(querier.matching_status().wait().map_err(z)?.matching())
-        })
     }
 
     /// Declares a liveliness token (withdrawn when the handle drops or the process dies).
@@ -362,13 +294,6 @@ impl<M: Message> Publisher<M> {
     /// Publishes `message`.
     pub fn put(&self, message: &M) -> Result<(), TransportError> {
         self.inner.put(wire::encode(message)?).wait().map_err(z)
-    }
-
-    /// Waits until a subscriber is known, at most `timeout`.
-    pub fn wait_matching(&self, timeout: Duration) -> Result<bool, TransportError> {
-        wait_until(timeout, || {
-            Ok(self.inner.matching_status().wait().map_err(z)?.matching())
-        })
     }
 }
 

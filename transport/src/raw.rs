@@ -14,11 +14,8 @@ use std::time::{Duration, Instant};
 use zenoh::qos::CongestionControl;
 use zenoh::Wait;
 
-use crate::node::{Handle, Node, TransportError};
-
-fn z(e: zenoh::Error) -> TransportError {
-    TransportError::Zenoh(e.to_string())
-}
+use crate::matching::wait_for_subscriber;
+use crate::node::{z, Handle, Node, TransportError};
 
 impl Node {
     /// Echoes `<prefix>/ping` to `<prefix>/pong` until the handle drops.
@@ -64,14 +61,10 @@ impl Node {
             .express(true)
             .wait()
             .map_err(z)?;
-        let start = Instant::now();
-        while !publisher.matching_status().wait().map_err(z)?.matching() {
-            if start.elapsed() > Duration::from_secs(10) {
-                return Err(TransportError::Zenoh(
-                    "no pong subscriber within 10 s".into(),
-                ));
-            }
-            std::thread::sleep(Duration::from_millis(2));
+        if !wait_for_subscriber(&publisher, Duration::from_secs(10))? {
+            return Err(TransportError::Zenoh(
+                "no pong subscriber within 10 s".into(),
+            ));
         }
         Ok(RawPinger {
             publisher,

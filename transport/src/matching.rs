@@ -1,0 +1,110 @@
+//! Waiting for the other side of a declaration: a subscriber for a publisher,
+//! a queryable for a querier.
+//!
+//! A `put` before zenoh knows a matching subscriber is lost, and a `get`
+//! before it knows the queryable returns nothing. These waits block until the
+//! match is known or the timeout passes. They are driven by zenoh's matching
+//! listener: the current status is read once after the listener is declared
+//! (so a match that already exists is seen), then only changes are awaited —
+//! no polling, no sleep.
+
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use skillmem_shared::keys::Query;
+use skillmem_shared::wire::Message;
+use zenoh::Wait;
+
+use crate::node::{z, Node, Publisher, TransportError};
+
+/// `now`: the status read after the listener was declared; `changes`: what
+/// the listener reports from then on.
+fn wait_for_match(
+    now: bool,
+    changes: &mpsc::Receiver<bool>,
+    timeout: Duration,
+) -> Result<bool, TransportError> {
+    if now {
+        return Ok(true);
+    }
+    let deadline = Instant::now() + timeout;
+    loop {
+        let left = deadline.saturating_duration_since(Instant::now());
+        match changes.recv_timeout(left) {
+            Ok(true) => return Ok(true),
+            Ok(false) => {}
+            Err(mpsc::RecvTimeoutError::Timeout) => return Ok(false),
+            Err(mpsc::RecvTimeoutError::Disconnected) => {
+                return Err(TransportError::Zenoh(
+                    "matching listener closed while waiting".into(),
+                ))
+            }
+        }
+    }
+}
+
+impl Node {
+    /// Waits until a queryable matching `query` is known, at most `timeout`.
+    pub fn wait_queryable<Req, Rep>(
+        &self,
+        query: &Query<Req, Rep>,
+        timeout: Duration,
+    ) -> Result<bool, TransportError> {
+        let querier = self
+            .session()
+            .declare_querier(query.key().to_string())
+            .wait()
+            .map_err(z)?;
+        let (tx, rx) = mpsc::channel();
+        let _listener = querier
+            .matching_listener()
+            .callback(move |s| {
+                let _ = tx.send(s.matching());
+            })
+            .wait()
+            .map_err(z)?;
+        let now = querier.matching_status().wait().map_err(z)?.matching();
+        wait_for_match(now, &rx, timeout)
+    }
+}
+
+impl<M: Message> Publisher<M> {
+    /// Waits until a subscriber is known, at most `timeout`.
+    pub fn wait_matching(&self, timeout: Duration) -> Result<bool, TransportError> {
+        wait_for_subscriber(&self.inner, timeout)
+    }
+}
+
+/// Waits until `publisher` has a matching subscriber, at most `timeout`.
+pub(crate) fn wait_for_subscriber(
+    publisher: &zenoh::pubsub::Publisher<'_>,
+    timeout: Duration,
+) -> Result<bool, TransportError> {
+    let (tx, rx) = mpsc::channel();
+    let _listener = publisher
+        .matching_listener()
+        .callback(move |s| {
+            let _ = tx.send(s.matching());
+        })
+        .wait()
+        .map_err(z)?;
+    let now = publisher.matching_status().wait().map_err(z)?.matching();
+    wait_for_match(now, &rx, timeout)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_match_now_or_a_later_change_ends_the_wait_and_silence_times_out() {
+        let (tx, rx) = mpsc::channel();
+        assert!(wait_for_match(true, &rx, Duration::ZERO).expect("ok"));
+        tx.send(false).expect("send");
+        tx.send(true).expect("send");
+        assert!(wait_for_match(false, &rx, Duration::from_secs(5)).expect("ok"));
+        assert!(!wait_for_match(false, &rx, Duration::from_millis(20)).expect("ok"));
+        drop(tx);
+        assert!(wait_for_match(false, &rx, Duration::from_secs(5)).is_err());
+    }
+}
