@@ -131,7 +131,7 @@ pub fn run(cfg: &DemoConfig) -> anyhow::Result<DemoSummary> {
         live.len(),
         cfg.edges
     );
-    service.greet_new_edges();
+    service.greet_new_edges(Duration::ZERO);
     // Version 0, the untrained memory: θ = 0, i.e. zero feed-forward.
     let untrained = service.latest();
 

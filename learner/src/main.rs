@@ -256,10 +256,11 @@ fn start_service(id: NodeId, zenoh: &ZenohConfig, seed: u64) -> anyhow::Result<L
     LearnerService::start(node, arm2_spec(seed), id, Duration::from_secs(60))
 }
 
+/// Greets edges as they join (woken by their liveliness), and looks at
+/// `shutdown` at least every 100 ms.
 fn serve_until(service: &LearnerService, shutdown: &AtomicBool) {
     while !shutdown.load(Ordering::Relaxed) {
-        service.greet_new_edges();
-        std::thread::sleep(Duration::from_millis(100));
+        service.greet_new_edges(Duration::from_millis(100));
     }
 }
 
@@ -374,7 +375,7 @@ fn main() -> anyhow::Result<()> {
                 "only {} of {min_edges} edges within {wait_s} s",
                 live.len()
             );
-            service.greet_new_edges();
+            service.greet_new_edges(Duration::ZERO);
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x7A1);
             let tasks: Vec<Task> = (0..samples)
                 .map(|_| {

@@ -92,7 +92,7 @@ fn two_edges_train_one_memory_and_both_contribute() {
     let edges = EdgeProcesses::spawn(&program(), "edge-", 2, port + 1, port, "max").expect("spawn");
     let live = service.link().wait_for_edges(2, WAIT);
     assert_eq!(live.len(), 2, "edges alive: {live:?}");
-    service.greet_new_edges();
+    service.greet_new_edges(Duration::ZERO);
     // The first edge's pushed status changes, collected during the session.
     let skill = NodeId::new("arm2").expect("valid");
     let (tx, pushed) = mpsc::channel();
@@ -165,7 +165,7 @@ fn a_late_joining_edge_receives_the_latest_model() {
     // Now a new edge joins: it asks for model/latest, and the learner greets it.
     let late = EdgeProcesses::spawn(&program(), "late-", 1, port + 5, port, "max").expect("spawn");
     assert_eq!(service.link().wait_for_edges(2, WAIT).len(), 2);
-    service.greet_new_edges();
+    service.greet_new_edges(Duration::ZERO);
     let s = wait_status(service.link().node(), &late.ids()[0], |s| {
         s.model_version == 2
     });

@@ -136,10 +136,26 @@ impl EdgeLink {
         lock(&self.shared.live).iter().cloned().collect()
     }
 
-    /// Edges that joined since the last call (for republishing the model).
+    /// Edges that joined since the last call (for republishing the model);
+    /// if none has, waits up to `within` for one to join.
     #[must_use]
-    pub fn take_joined(&self) -> Vec<NodeId> {
-        std::mem::take(&mut *lock(&self.shared.joined))
+    pub fn take_joined(&self, within: Duration) -> Vec<NodeId> {
+        let deadline = Instant::now() + within;
+        // Same lock order as the liveliness callback: live, then joined.
+        let mut live = lock(&self.shared.live);
+        loop {
+            let joined = std::mem::take(&mut *lock(&self.shared.joined));
+            let left = deadline.saturating_duration_since(Instant::now());
+            if !joined.is_empty() || left.is_zero() {
+                return joined;
+            }
+            live = self
+                .shared
+                .changed
+                .wait_timeout(live, left)
+                .unwrap_or_else(PoisonError::into_inner)
+                .0;
+        }
     }
 
     /// Rollouts each edge has reported.

@@ -139,9 +139,10 @@ impl LearnerService {
         }
     }
 
-    /// Publishes the current version again if edges joined since the last call.
-    pub fn greet_new_edges(&self) {
-        let joined = self.link.take_joined();
+    /// Publishes the current version again if edges joined since the last
+    /// call; if none has, waits up to `within` for one to join.
+    pub fn greet_new_edges(&self, within: Duration) {
+        let joined = self.link.take_joined(within);
         if !joined.is_empty() {
             // Give the new edges' model subscribers a moment to be known.
             let _ = self.models.wait_matching(Duration::from_secs(2));

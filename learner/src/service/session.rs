@@ -10,6 +10,7 @@
 
 use std::collections::VecDeque;
 use std::sync::{Mutex, PoisonError};
+use std::time::Duration;
 
 use anyhow::Context;
 use skillmem_shared::dmp::{MapCache, Theta};
@@ -88,7 +89,7 @@ pub fn train(
                             (report, s.memory().snapshot(dmp))
                         };
                         service.publish(snapshot.clone());
-                        service.greet_new_edges();
+                        service.greet_new_edges(Duration::ZERO);
                         progress(edge, &report);
                         let mut r = lock(result);
                         r.reports.push((edge.clone(), report));
