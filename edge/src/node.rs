@@ -14,8 +14,8 @@
 //!
 //! Declarations: liveliness `alive/edge/<id>`, subscriber `edge/<id>/cmd` and
 //! `model`, publishers `edge/<id>/record` and `status/<id>` (reliable) and
-//! `edge/<id>/telemetry` (drop), queryables `edge/<id>/exec` and `status/<id>` (see
-//! [`skillmem_shared::keys`]).
+//! `edge/<id>/telemetry` (drop), queryables `edge/<id>/exec` and
+//! `status/<id>` (see [`skillmem_shared::keys`]).
 
 use std::borrow::Cow;
 use std::collections::{HashMap, VecDeque};
@@ -179,18 +179,19 @@ pub fn run(config: EdgeConfig, shutdown: Arc<AtomicBool>) -> anyhow::Result<()> 
             let _ = telemetry.put(&timing);
         }
         let now = comms_side.headline(&counters);
-        if second || published != Some(now) {
-            if let Ok(mut s) = status.lock() {
+        let changed = published != Some(now);
+        if second || changed {
+            let json = status.lock().ok().and_then(|mut s| {
                 now.write_to(&mut s);
                 s.timing = comms_side.last_timing;
-                // Pushed on change (not for timing alone: that is telemetry).
-                if published != Some(now) {
-                    if let Ok(json) = wire::to_json(&*s) {
-                        let _ = status_changes.put(json);
-                    }
-                    published = Some(now);
-                }
+                // Pushed on change, not for timing alone (that is telemetry).
+                changed.then(|| wire::to_json(&*s).ok()).flatten()
+            });
+            if let Some(json) = json {
+                // Outside the lock: the status queryable takes it too.
+                let _ = status_changes.put(json);
             }
+            published = Some(now);
         }
     }
     counters.stop.store(true, Ordering::Relaxed);

@@ -187,7 +187,7 @@ impl Node {
             .callback(move |sample| f(wire::decode::<M>(&sample.payload().to_bytes())))
             .wait()
             .map_err(z)?;
-        Ok(Handle(Box::new(sub)))
+        Ok(Handle::new(sub))
     }
 
     /// Answers queries on `query` with `f` (on zenoh's thread; `f` may keep
@@ -220,7 +220,7 @@ impl Node {
             })
             .wait()
             .map_err(z)?;
-        Ok(Handle(Box::new(queryable)))
+        Ok(Handle::new(queryable))
     }
 
     /// Sends a query and collects every reply until `timeout`.
@@ -261,7 +261,7 @@ impl Node {
             .declare_token(key.key().to_string())
             .wait()
             .map_err(z)?;
-        Ok(Handle(Box::new(token)))
+        Ok(Handle::new(token))
     }
 
     /// Calls `f(node, alive)` for every token matching `key`, those alive now included.
@@ -281,7 +281,7 @@ impl Node {
             })
             .wait()
             .map_err(z)?;
-        Ok(Handle(Box::new(sub)))
+        Ok(Handle::new(sub))
     }
 
     /// Closes the session.
