@@ -31,7 +31,8 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use skillmem_edge::robot::shapes::ShapeFamily;
 use skillmem_edge::rt::pacing::Pacer;
-use skillmem_edge::rt::scheduling::request_realtime;
+use skillmem_edge::rt::scheduling::{realtime_cpu, request_realtime};
+use skillmem_edge::rt::steal::steal_ms;
 use skillmem_shared::dmp::{DmpConfig, Theta};
 use skillmem_shared::keys;
 use skillmem_shared::msg::{EdgeStatus, NodeId, RolloutCommand, RolloutId};
@@ -228,6 +229,10 @@ pub struct RtResult {
     pub rollouts: u64,
     /// Seconds run.
     pub seconds: f64,
+    /// The CPU the loop and the sleeper ran on.
+    pub cpu: usize,
+    /// Steal time on that CPU during the run, ms (`None`: not reported).
+    pub steal_ms: Option<u64>,
 }
 
 /// The realtime-loop benchmark, with `load_edges` max-pacing edges training too.
@@ -247,6 +252,8 @@ pub fn rt(port: u16, seconds: u64, load_edges: usize) -> anyhow::Result<RtResult
         .wait_for_edges(1 + load_edges, Duration::from_secs(30));
     anyhow::ensure!(live.len() == 1 + load_edges, "edges did not come up");
     let stop = AtomicBool::new(false);
+    let cpu = realtime_cpu();
+    let steal_before = steal_ms(cpu);
     let start = Instant::now();
     let rt_id = NodeId::new("rt-1")?;
     // Each edge trains in its own thread, one task per session, so the
@@ -283,6 +290,9 @@ pub fn rt(port: u16, seconds: u64, load_edges: usize) -> anyhow::Result<RtResult
             .map_err(|_| anyhow::anyhow!("baseline sleeper panicked"))
     })?;
     let seconds_run = start.elapsed().as_secs_f64();
+    let steal = steal_before
+        .zip(steal_ms(cpu))
+        .map(|(a, b)| b.saturating_sub(a));
     let skill = NodeId::new("arm2")?;
     // Telemetry reaches the status once a second; take the freshest.
     std::thread::sleep(Duration::from_millis(1100));
@@ -298,5 +308,7 @@ pub fn rt(port: u16, seconds: u64, load_edges: usize) -> anyhow::Result<RtResult
         baseline,
         rollouts,
         seconds: seconds_run,
+        cpu,
+        steal_ms: steal,
     })
 }

@@ -321,6 +321,13 @@ fn main() -> anyhow::Result<()> {
                 per_10k(b.late, b.ticks),
                 b.max_late_us
             );
+            match r.steal_ms {
+                Some(ms) => println!(
+                    "steal time on CPU {} during the run: {ms} ms (the hypervisor ran something else; 10 ms resolution)",
+                    r.cpu
+                ),
+                None => println!("steal time on CPU {}: not reported by this kernel", r.cpu),
+            }
             Ok(())
         }
         Command::Demo {

@@ -19,9 +19,11 @@
 //! `t₀ + k·period` (sleep, then spin the last [`pacing::SPIN_US`] µs) and
 //! counts overruns; `max` runs ticks back to back, for simulated plants.
 //! [`scheduling::request_realtime`] asks for SCHED_FIFO and locked memory and
-//! reports what it got.
+//! reports what it got; [`steal`] reads how long the hypervisor took the
+//! CPU away, the platform's share of late wake-ups.
 
 pub mod control_loop;
 pub mod pacing;
 pub mod scheduling;
 pub mod station;
+pub mod steal;

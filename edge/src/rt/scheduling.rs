@@ -15,20 +15,26 @@ use thread_priority::{
     ThreadPriorityValue, ThreadSchedulePolicy,
 };
 
-/// Pins the calling thread to the machine's last CPU (the kernel tends to put
+/// The CPU the control thread is pinned to: the machine's last.
+#[must_use]
+pub fn realtime_cpu() -> usize {
+    std::thread::available_parallelism().map_or(1, usize::from) - 1
+}
+
+/// Pins the calling thread to [`realtime_cpu`] (the kernel tends to put
 /// interrupts and other work on CPU 0). Returns what was obtained.
 #[must_use]
 pub fn pin_to_last_cpu() -> String {
-    let cpus = std::thread::available_parallelism().map_or(1, usize::from);
-    if cpus < 2 {
+    let cpu = realtime_cpu();
+    if cpu == 0 {
         return "not pinned (one CPU)".into();
     }
     let mut set = CpuSet::new();
     match set
-        .set(cpus - 1)
+        .set(cpu)
         .and_then(|()| sched_setaffinity(Pid::from_raw(0), &set))
     {
-        Ok(()) => format!("pinned to CPU {}", cpus - 1),
+        Ok(()) => format!("pinned to CPU {cpu}"),
         Err(e) => format!("not pinned ({e})"),
     }
 }
