@@ -13,6 +13,8 @@ use std::time::{Duration, Instant};
 
 use skillmem_shared::keys::Query;
 use skillmem_shared::wire::Message;
+use zenoh::handlers::DefaultHandler;
+use zenoh::matching::{MatchingListenerBuilder, MatchingStatus};
 use zenoh::Wait;
 
 use crate::node::{z, Node, Publisher, TransportError};
@@ -55,16 +57,11 @@ impl Node {
             .declare_querier(query.key().to_string())
             .wait()
             .map_err(z)?;
-        let (tx, rx) = mpsc::channel();
-        let _listener = querier
-            .matching_listener()
-            .callback(move |s| {
-                let _ = tx.send(s.matching());
-            })
-            .wait()
-            .map_err(z)?;
-        let now = querier.matching_status().wait().map_err(z)?.matching();
-        wait_for_match(now, &rx, timeout)
+        listen_then_wait(
+            querier.matching_listener(),
+            || querier.matching_status().wait(),
+            timeout,
+        )
     }
 }
 
@@ -80,16 +77,28 @@ pub(crate) fn wait_for_subscriber(
     publisher: &zenoh::pubsub::Publisher<'_>,
     timeout: Duration,
 ) -> Result<bool, TransportError> {
+    listen_then_wait(
+        publisher.matching_listener(),
+        || publisher.matching_status().wait(),
+        timeout,
+    )
+}
+
+/// Declares `listener`, then reads the status `now` (so that a match that
+/// already exists is seen), then waits for a change to matching.
+fn listen_then_wait(
+    listener: MatchingListenerBuilder<'_, DefaultHandler>,
+    now: impl FnOnce() -> zenoh::Result<MatchingStatus>,
+    timeout: Duration,
+) -> Result<bool, TransportError> {
     let (tx, rx) = mpsc::channel();
-    let _listener = publisher
-        .matching_listener()
+    let _listener = listener
         .callback(move |s| {
             let _ = tx.send(s.matching());
         })
         .wait()
         .map_err(z)?;
-    let now = publisher.matching_status().wait().map_err(z)?.matching();
-    wait_for_match(now, &rx, timeout)
+    wait_for_match(now().map_err(z)?.matching(), &rx, timeout)
 }
 
 #[cfg(test)]

@@ -9,7 +9,7 @@
 use std::collections::{BTreeSet, HashMap};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc;
-use std::sync::{Arc, Condvar, Mutex, PoisonError};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard, PoisonError};
 use std::time::{Duration, Instant};
 
 use skillmem_shared::dmp::{DmpConfig, Theta};
@@ -60,7 +60,7 @@ struct Shared {
     joined: Mutex<Vec<NodeId>>,
 }
 
-fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
@@ -140,22 +140,13 @@ impl EdgeLink {
     /// if none has, waits up to `within` for one to join.
     #[must_use]
     pub fn take_joined(&self, within: Duration) -> Vec<NodeId> {
-        let deadline = Instant::now() + within;
-        // Same lock order as the liveliness callback: live, then joined.
-        let mut live = lock(&self.shared.live);
-        loop {
-            let joined = std::mem::take(&mut *lock(&self.shared.joined));
-            let left = deadline.saturating_duration_since(Instant::now());
-            if !joined.is_empty() || left.is_zero() {
-                return joined;
-            }
-            live = self
-                .shared
-                .changed
-                .wait_timeout(live, left)
-                .unwrap_or_else(PoisonError::into_inner)
-                .0;
-        }
+        let mut joined = Vec::new();
+        // Under the live lock: the liveliness callback's order, live then joined.
+        let _live = self.wait_live(within, |_| {
+            joined = std::mem::take(&mut *lock(&self.shared.joined));
+            !joined.is_empty()
+        });
+        joined
     }
 
     /// Rollouts each edge has reported.
@@ -166,12 +157,23 @@ impl EdgeLink {
 
     /// Waits until at least `n` edges are alive, at most `timeout`.
     pub fn wait_for_edges(&self, n: usize, timeout: Duration) -> Vec<NodeId> {
+        let live = self.wait_live(timeout, |live| live.len() >= n);
+        live.iter().cloned().collect()
+    }
+
+    /// Waits on changes of liveliness until `done` holds of the live set or
+    /// `timeout` passes; returns holding the set's lock.
+    fn wait_live(
+        &self,
+        timeout: Duration,
+        mut done: impl FnMut(&BTreeSet<NodeId>) -> bool,
+    ) -> MutexGuard<'_, BTreeSet<NodeId>> {
         let deadline = Instant::now() + timeout;
         let mut live = lock(&self.shared.live);
-        while live.len() < n {
+        loop {
             let left = deadline.saturating_duration_since(Instant::now());
-            if left.is_zero() {
-                break;
+            if done(&live) || left.is_zero() {
+                return live;
             }
             live = self
                 .shared
@@ -180,7 +182,6 @@ impl EdgeLink {
                 .unwrap_or_else(PoisonError::into_inner)
                 .0;
         }
-        live.iter().cloned().collect()
     }
 
     fn publisher(&self, edge: &NodeId) -> Result<Arc<Publisher<RolloutCommand>>, RemoteError> {
