@@ -17,7 +17,7 @@ use crate::rt::pacing::Pacing;
 /// Pacing on the command line.
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum PacingArg {
-    /// Wall clock, one tick per millisecond (robots).
+    /// Wall clock, one tick per feedback period of the robot (robots).
     Realtime,
     /// As fast as the CPU allows (simulated plants).
     Max,
@@ -32,7 +32,10 @@ pub struct RunArgs {
     /// Edge name (A–Z a–z 0–9 _ . -) [default: edge-1].
     #[arg(long)]
     pub id: Option<NodeId>,
-    /// Skill name [default: arm2].
+    /// Plant: arm2 [default: arm2, or the file's].
+    #[arg(long)]
+    pub plant: Option<PlantKind>,
+    /// Skill name [default: the plant's].
     #[arg(long)]
     pub skill: Option<NodeId>,
     /// Pacing [default: max, or the file's].
@@ -63,6 +66,12 @@ impl RunArgs {
         if let Some(id) = self.id {
             cfg.id = id;
         }
+        if let Some(plant) = self.plant {
+            if self.skill.is_none() && cfg.skill.as_str() == cfg.plant.default_skill() {
+                cfg.skill = NodeId::new(plant.default_skill())?;
+            }
+            cfg.plant = plant;
+        }
         if let Some(skill) = self.skill {
             cfg.skill = skill;
         }
@@ -90,6 +99,6 @@ pub fn run_edge(args: RunArgs) -> anyhow::Result<()> {
         signal_hook::flag::register(signal, shutdown.clone())
             .context("cannot install a signal handler")?;
     }
-    tracing::info!(edge = %cfg.id, skill = %cfg.skill, pacing = ?cfg.pacing, "edge starting");
+    tracing::info!(edge = %cfg.id, skill = %cfg.skill, plant = %cfg.plant, pacing = ?cfg.pacing, "edge starting");
     crate::node::run(cfg, shutdown)
 }

@@ -3,8 +3,8 @@
 //! ```toml
 //! [edge]
 //! id = "edge-1"          # name in keys: A–Z a–z 0–9 _ . -
-//! skill = "arm2"
-//! plant = "arm2"         # the simulated compliant 2-DOF arm
+//! plant = "arm2"         # the simulated compliant 2-DOF arm (skillmem_robots::kind)
+//! skill = "arm2"         # default: the plant's skill
 //! pacing = "realtime"    # or "max" (simulated plants, as fast as the CPU allows)
 //!
 //! [realtime]             # only used with pacing = "realtime"
@@ -29,15 +29,8 @@ use skillmem_transport::ZenohConfig;
 
 use crate::rt::pacing::Pacing;
 
+pub use skillmem_robots::kind::PlantKind;
 pub use skillmem_shared::config::ConfigError;
-
-/// The plant an edge drives.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum PlantKind {
-    /// The simulated compliant 2-DOF arm.
-    Arm2,
-}
 
 /// `[edge]` as written.
 #[derive(Debug, Deserialize)]
@@ -45,9 +38,9 @@ pub enum PlantKind {
 pub struct RawEdge {
     /// Edge name.
     pub id: String,
-    /// Skill name.
-    #[serde(default = "default_skill")]
-    pub skill: String,
+    /// Skill name (default: the plant's).
+    #[serde(default)]
+    pub skill: Option<String>,
     /// Plant.
     #[serde(default = "default_plant")]
     pub plant: PlantKind,
@@ -90,9 +83,6 @@ pub struct RawEdgeConfig {
     pub zenoh: ZenohConfig,
 }
 
-fn default_skill() -> String {
-    "arm2".into()
-}
 fn default_plant() -> PlantKind {
     PlantKind::Arm2
 }
@@ -128,8 +118,13 @@ impl EdgeConfig {
     pub fn validate(raw: RawEdgeConfig, path: &str) -> Result<Self, ConfigError> {
         let id =
             NodeId::new(&raw.edge.id).map_err(|e| field_error(path, "edge.id", e.to_string()))?;
-        let skill = NodeId::new(&raw.edge.skill)
-            .map_err(|e| field_error(path, "edge.skill", e.to_string()))?;
+        let skill = raw
+            .edge
+            .skill
+            .as_deref()
+            .unwrap_or(raw.edge.plant.default_skill());
+        let skill =
+            NodeId::new(skill).map_err(|e| field_error(path, "edge.skill", e.to_string()))?;
         if !(1..=99).contains(&raw.realtime.priority) {
             return Err(field_error(
                 path,
@@ -184,5 +179,11 @@ mod tests {
         )
         .expect_err("prio");
         assert!(e.to_string().contains("realtime.priority"), "{e}");
+        let e = EdgeConfig::from_toml("[edge]\nid = \"e\"\nplant = \"arm9\"\n[zenoh]\n", "x.toml")
+            .expect_err("plant");
+        assert!(
+            e.to_string().contains("arm9") && e.to_string().contains("arm2"),
+            "{e}"
+        );
     }
 }

@@ -13,7 +13,8 @@ use std::sync::Arc;
 use rtrb::{Consumer, Producer, RingBuffer};
 use skillmem_shared::msg::RolloutId;
 
-use crate::rollout::RolloutRun;
+use skillmem_robots::plant::PlantFault;
+use skillmem_robots::rollout::RolloutRun;
 
 /// Who asked for a rollout: a learner's command, or a local exec request.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -34,6 +35,9 @@ pub struct Job<S> {
     pub run: RolloutRun<'static>,
     /// Model version the θ came from (exec) or 0.
     pub model_version: u64,
+    /// Set by the control thread when the plant failed during the run (the
+    /// job then comes back unfinished).
+    pub fault: Option<PlantFault>,
 }
 
 /// Timing of one tick, ns.
@@ -56,6 +60,10 @@ pub struct Counters {
     pub dropped_samples: AtomicU64,
     /// Rollouts completed.
     pub rollouts: AtomicU64,
+    /// Rollouts ended by a plant fault.
+    pub faults: AtomicU64,
+    /// True while the loop is in its safe state after a fault.
+    pub safe: AtomicBool,
     /// Set by the comms side to stop the loop.
     pub stop: AtomicBool,
 }

@@ -17,8 +17,8 @@ use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
 use skillmem_edge::cli::{run_edge, RunArgs};
 use skillmem_edge::config::ConfigError;
-use skillmem_edge::plant::arm2::Arm2Params;
-use skillmem_edge::simulate::{check_load, read_torques, replay, write_states, SimulateError};
+use skillmem_robots::plant::arm2::Arm2Params;
+use skillmem_robots::simulate::{check_load, read_torques, replay, write_states, SimulateError};
 
 #[derive(Parser)]
 #[command(

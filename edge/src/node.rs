@@ -1,10 +1,14 @@
 //! The edge process: the comms thread around the control thread.
 //!
-//! The comms thread owns the zenoh session ([`skillmem_transport::Node`]) and
-//! everything that allocates: it turns a [`RolloutCommand`] (τ, θ) into a
-//! fully built [`Job`] (reference from the robot model, θ decoded at the
-//! control rate), hands it to the control thread, and publishes the finished
-//! record as a [`RolloutReport`]. It also keeps the local copy of the skill
+//! [`run`] picks the robot model by the configured plant
+//! ([`skillmem_robots::kind::PlantKind::visit`]) and
+//! runs [`run_robot`], which is generic over [`Robot`]. The comms thread owns
+//! the zenoh session ([`skillmem_transport::Node`]) and everything that
+//! allocates: it turns a [`RolloutCommand`] (τ, θ) into a fully built [`Job`]
+//! ([`JobBuilder`]: reference from the robot model, θ decoded at the control
+//! rate), hands it to the control thread, and publishes the finished record
+//! as a [`RolloutReport`] (a rollout ended by a plant fault as a failed one,
+//! with the fault). It also keeps the local copy of the skill
 //! memory (model versions from the learner; the latest one queried at start
 //! for a late joiner), answers `exec` queries by running PS(τ) from that copy
 //! (so an edge works while the learner is away), answers the JSON status
@@ -17,7 +21,6 @@
 //! `edge/<id>/telemetry` (drop), queryables `edge/<id>/exec` and
 //! `status/<id>` (see [`skillmem_shared::keys`]).
 
-use std::borrow::Cow;
 use std::collections::{HashMap, VecDeque};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError};
@@ -25,7 +28,10 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use skillmem_shared::dmp::{MapCache, Theta};
+use skillmem_robots::job::JobBuilder;
+use skillmem_robots::kind::RobotVisitor;
+use skillmem_robots::robot::Robot;
+use skillmem_shared::dmp::Theta;
 use skillmem_shared::keys;
 use skillmem_shared::model::ElmModel;
 use skillmem_shared::msg::{
@@ -36,16 +42,11 @@ use skillmem_shared::wire::{self, WireError};
 use skillmem_transport::{Node, Qos, Responder};
 
 use crate::config::EdgeConfig;
-use crate::control::pid::Pid;
 use crate::link::{link, CommsEnd, Counters, Job, JobTag};
-use crate::robot::arm2::Arm2Robot;
-use crate::rollout::RolloutRun;
 use crate::rt::control_loop::ControlLoop;
 use crate::rt::pacing::Pacing;
 use crate::rt::scheduling::request_realtime;
-use crate::rt::station::{Arm2Setup, Arm2Station};
 use crate::timing::TimingStats;
-use crate::trajectory::JointTrajectory;
 
 enum Event {
     Command(Result<RolloutCommand, WireError>),
@@ -58,21 +59,36 @@ const BUSY_POLL: Duration = Duration::from_micros(200);
 /// … and while idle.
 const IDLE_POLL: Duration = Duration::from_millis(5);
 
-/// Runs an edge until `shutdown` is set. Blocks the calling thread.
+/// Runs an edge for the configured plant until `shutdown` is set. Blocks the
+/// calling thread.
 pub fn run(config: EdgeConfig, shutdown: Arc<AtomicBool>) -> anyhow::Result<()> {
+    struct Start(EdgeConfig, Arc<AtomicBool>);
+    impl RobotVisitor for Start {
+        type Output = anyhow::Result<()>;
+        fn visit<R: Robot>(self, robot: R) -> anyhow::Result<()> {
+            run_robot(robot, self.0, self.1)
+        }
+    }
+    config.plant.visit(Start(config, shutdown))
+}
+
+/// Runs an edge driving `robot` until `shutdown` is set.
+pub fn run_robot<R: Robot>(
+    robot: R,
+    config: EdgeConfig,
+    shutdown: Arc<AtomicBool>,
+) -> anyhow::Result<()> {
     let node = Node::open(&config.zenoh).context("cannot open the zenoh session")?;
-    let robot = Arm2Robot::default();
     let (skill, id) = (config.skill.clone(), config.id.clone());
 
     // The control thread.
-    let (rt_end, comms) = link::<Arm2Setup>(16_384);
+    let (rt_end, comms) = link::<R::Setup>(16_384);
     let counters = comms.counters.clone();
-    let station = Arm2Station::new(
-        robot.params,
-        Pid::new(robot.gains.to_vec(), robot.params.step_s),
-    );
+    let station = robot.station();
     let (pacing, realtime) = (config.pacing, config.realtime);
-    let period = Duration::from_secs_f64(robot.params.step_s);
+    let period = Duration::from_secs_f64(robot.tick_period_s());
+    let period_us = u64::try_from(period.as_micros()).unwrap_or(u64::MAX);
+    let plant = robot.describe();
     let (sched_tx, sched_rx) = mpsc::channel();
     let control = std::thread::Builder::new()
         .name(format!("rt-{id}"))
@@ -91,7 +107,7 @@ pub fn run(config: EdgeConfig, shutdown: Arc<AtomicBool>) -> anyhow::Result<()> 
     let status = Arc::new(Mutex::new(EdgeStatus {
         edge: id.to_string(),
         skill: skill.to_string(),
-        plant: "arm2 (simulated)".into(),
+        plant,
         model_version: 0,
         rollouts: 0,
         state: "idle".into(),
@@ -132,17 +148,15 @@ pub fn run(config: EdgeConfig, shutdown: Arc<AtomicBool>) -> anyhow::Result<()> 
 
     let mut comms_side = Comms {
         id: id.clone(),
-        robot,
+        builder: JobBuilder::new(robot),
         comms,
-        maps: Vec::new(),
-        references: HashMap::new(),
         pending: VecDeque::new(),
         exec_waiting: HashMap::new(),
         next_exec: 1,
         in_flight: 0,
         last_timing: Default::default(),
         model: None,
-        timing: TimingStats::new(1000),
+        timing: TimingStats::new(period_us),
     };
     // A late joiner asks for the latest model (bounded; the learner also
     // republishes when it sees a new edge).
@@ -207,24 +221,28 @@ struct Headline {
     model_version: u64,
     rollouts: u64,
     busy: bool,
+    safe: bool,
 }
 
 impl Headline {
     fn write_to(self, s: &mut EdgeStatus) {
         s.model_version = self.model_version;
         s.rollouts = self.rollouts;
-        s.state = if self.busy { "busy" } else { "idle" }.into();
+        s.state = match (self.safe, self.busy) {
+            (true, false) => "safe",
+            (_, true) => "busy",
+            (false, false) => "idle",
+        }
+        .into();
     }
 }
 
 /// The comms thread's state.
-struct Comms {
+struct Comms<R: Robot> {
     id: NodeId,
-    robot: Arm2Robot,
-    comms: CommsEnd<Arm2Setup>,
-    maps: Vec<MapCache>,
-    references: HashMap<u64, JointTrajectory>,
-    pending: VecDeque<Job<Arm2Setup>>,
+    builder: JobBuilder<R>,
+    comms: CommsEnd<R::Setup>,
+    pending: VecDeque<Job<R::Setup>>,
     exec_waiting: HashMap<u64, Responder<RolloutReport>>,
     next_exec: u64,
     /// Jobs handed to the control thread and not yet back.
@@ -236,12 +254,13 @@ struct Comms {
     timing: TimingStats,
 }
 
-impl Comms {
+impl<R: Robot> Comms<R> {
     fn headline(&self, counters: &Counters) -> Headline {
         Headline {
             model_version: self.model.as_ref().map_or(0, |m| m.version),
             rollouts: Counters::get(&counters.rollouts),
             busy: self.in_flight > 0 || !self.pending.is_empty(),
+            safe: counters.safe.load(Ordering::Relaxed),
         }
     }
 
@@ -252,58 +271,17 @@ impl Comms {
         theta: &Theta,
         dmp: &skillmem_shared::dmp::DmpConfig,
         version: u64,
-    ) -> Result<Job<Arm2Setup>, String> {
-        Arm2Robot::task_space()
-            .validate(task)
+    ) -> Result<Job<R::Setup>, String> {
+        let prepared = self
+            .builder
+            .build(task, theta, dmp)
             .map_err(|e| e.to_string())?;
-        if theta.dof() != 2 || theta.per_dof() != dmp.params_per_dof() {
-            return Err(format!(
-                "θ is {} × {}, this edge needs 2 × {}",
-                theta.dof(),
-                theta.per_dof(),
-                dmp.params_per_dof()
-            ));
-        }
-        let (shape, load) = (task.0[0], task.0[1]);
-        let key = shape.to_bits();
-        if !self.references.contains_key(&key) {
-            let r = self.robot.reference(shape).map_err(|e| e.to_string())?;
-            if self.references.len() > 256 {
-                self.references.clear();
-            }
-            self.references.insert(key, r);
-        }
-        let reference = self
-            .references
-            .get(&key)
-            .cloned()
-            .ok_or("reference cache")?;
-        // One map cache per DMP configuration (a skill has one; few ever exist).
-        let index = match self.maps.iter().position(|m| m.config() == dmp) {
-            Some(i) => i,
-            None => {
-                self.maps.push(MapCache::new(dmp.clone()));
-                self.maps.len() - 1
-            }
-        };
-        let maps = &mut self.maps[index];
-        let map = maps
-            .get(self.robot.control_samples(), self.robot.control_period_s())
-            .map_err(|e| e.to_string())?;
-        let u_ffwd = map.decode(theta);
-        let run = RolloutRun::for_dof(
-            2,
-            2,
-            Cow::Owned(reference),
-            Cow::Owned(u_ffwd),
-            self.robot.timing.substeps,
-        )
-        .map_err(|e| e.to_string())?;
         Ok(Job {
             tag,
-            setup: Arm2Setup { load_kg: load },
-            run,
+            setup: prepared.setup,
+            run: prepared.run,
             model_version: version,
+            fault: None,
         })
     }
 
@@ -387,22 +365,28 @@ impl Comms {
                 tag,
                 run,
                 model_version,
+                fault,
                 ..
             } = job;
-            let record = run.into_record();
+            let outcome = match fault {
+                None => RolloutOutcome::Done(run.into_record()),
+                Some(f) => {
+                    tracing::warn!(edge = %self.id, "rollout failed, plant in its safe state: {f}");
+                    RolloutOutcome::Failed(format!(
+                        "plant fault: {f}; the plant is in its safe state"
+                    ))
+                }
+            };
             match tag {
                 JobTag::Command(id) => {
-                    let report = self.report(id, model_version, RolloutOutcome::Done(record));
+                    let report = self.report(id, model_version, outcome);
                     if let Err(e) = records.put(&report) {
                         tracing::warn!("cannot publish a record: {e}");
                     }
                 }
                 JobTag::Exec(n) => {
-                    let report = self.report(
-                        RolloutId { session: 0, seq: n },
-                        model_version,
-                        RolloutOutcome::Done(record),
-                    );
+                    let report =
+                        self.report(RolloutId { session: 0, seq: n }, model_version, outcome);
                     if let Some(responder) = self.exec_waiting.remove(&n) {
                         let _ = responder.reply(&report);
                     }

@@ -1,22 +1,21 @@
 //! The control thread's work allocates nothing: a counting global allocator
 //! counts allocations made by this thread while the control loop takes a job,
-//! runs every tick of a 4 s arm2 rollout, and hands the job back.
+//! runs every tick of a whole rollout (for each robot), and hands the job back.
 
 // A counting GlobalAlloc is unsafe to implement.
 #![allow(unsafe_code)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::borrow::Cow;
 use std::cell::Cell;
 
-use skillmem_edge::control::pid::Pid;
 use skillmem_edge::link::{link, Job, JobTag};
-use skillmem_edge::plant::arm2::Arm2Params;
-use skillmem_edge::robot::arm2::Arm2Robot;
-use skillmem_edge::rollout::RolloutRun;
-use skillmem_edge::rt::control_loop::ControlLoop;
-use skillmem_edge::rt::station::{Arm2Setup, Arm2Station};
+use skillmem_edge::rt::control_loop::{ControlLoop, Step};
+use skillmem_robots::job::JobBuilder;
+use skillmem_robots::robot::arm2::Arm2Robot;
+use skillmem_robots::robot::Robot;
+use skillmem_shared::dmp::{DmpConfig, Theta};
 use skillmem_shared::msg::RolloutId;
+use skillmem_shared::task::Task;
 
 struct Counting;
 
@@ -46,32 +45,45 @@ fn count() -> u64 {
     ALLOCATIONS.with(Cell::get)
 }
 
-#[test]
-fn a_whole_rollout_through_the_control_loop_allocates_nothing() {
-    let robot = Arm2Robot::default();
-    let reference = robot.reference(0.3).expect("reachable");
-    let ffwd = robot.zero_ffwd();
-    let (rt, mut comms) = link::<Arm2Setup>(8192);
-    let station = Arm2Station::new(Arm2Params::default(), Pid::new(robot.gains.to_vec(), 0.001));
-    let mut control = ControlLoop::new(station, rt);
-    let run = RolloutRun::for_dof(2, 2, Cow::Owned(reference), Cow::Owned(ffwd), 20).expect("fits");
+/// Runs one rollout of `task` through the control loop; returns (ticks, allocations).
+fn one_rollout<R: Robot>(robot: R, task: &Task) -> (u64, u64, u64) {
+    let dmp = DmpConfig::default();
+    // θ with some content, so that the decoded feed-forward is not all zero.
+    let mut theta = Theta::zeros(robot.dof(), dmp.params_per_dof());
+    for j in 0..robot.dof() {
+        for (i, v) in theta.of_dof_mut(j).iter_mut().enumerate() {
+            *v = 0.01 * (i % 7) as f64;
+        }
+    }
+    let mut builder = JobBuilder::new(robot.clone());
+    let prepared = builder.build(task, &theta, &dmp).expect("valid job");
+    let (rt, mut comms) = link::<R::Setup>(8192);
+    let mut control = ControlLoop::new(robot.station(), rt);
     let job = Job {
         tag: JobTag::Command(RolloutId { session: 1, seq: 1 }),
-        setup: Arm2Setup { load_kg: 1.0 },
-        run,
+        setup: prepared.setup,
+        run: prepared.run,
         model_version: 0,
+        fault: None,
     };
     assert!(comms.jobs.push(job).is_ok());
 
     let before = count();
     let mut ticks = 0;
-    while control.step() {
+    while control.step() == Step::Played {
         ticks += 1;
     }
     let allocations = count() - before;
-    assert_eq!(ticks, 4000);
-    assert_eq!(allocations, 0, "{allocations} allocations in {ticks} ticks");
     // The job came back whole; its memory is freed here, on the comms side.
     let back = comms.done.pop().expect("finished job");
-    assert_eq!(back.run.record().stats.ticks, 4000);
+    assert!(back.fault.is_none());
+    (ticks, allocations, back.run.record().stats.ticks)
+}
+
+#[test]
+fn a_whole_arm2_rollout_through_the_control_loop_allocates_nothing() {
+    let (ticks, allocations, recorded) = one_rollout(Arm2Robot::default(), &Task(vec![0.3, 1.0]));
+    assert_eq!(ticks, 4000);
+    assert_eq!(recorded, 4000);
+    assert_eq!(allocations, 0, "{allocations} allocations in {ticks} ticks");
 }

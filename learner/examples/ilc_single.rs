@@ -5,10 +5,11 @@
 //! Runs the arm2 skill's ILC with the stop rule's tolerance and patience off,
 //! so that it shows the whole convergence up to the rollout cap.
 
-use skillmem_edge::robot::arm2::Arm2Robot;
-use skillmem_edge::robot::shapes::ShapeFamily;
-use skillmem_learner::experiment::arm2::{arm2_spec, Arm2Runner};
+use skillmem_learner::experiment::local::LocalRunner;
 use skillmem_learner::optimize::optimize;
+use skillmem_learner::skills::arm2::arm2_spec;
+use skillmem_robots::robot::arm2::Arm2Robot;
+use skillmem_robots::robot::shapes::ShapeFamily;
 use skillmem_shared::dmp::{MapCache, Theta};
 use skillmem_shared::task::Task;
 
@@ -27,7 +28,7 @@ fn main() -> anyhow::Result<()> {
     spec.ilc.gains.kd = spec.ilc.gains.kp.iter().map(|k| k * kd_factor).collect();
     spec.ilc.window = arg(5, spec.ilc.window as f64) as usize;
 
-    let mut runner = Arm2Runner::new(Arm2Robot::default(), spec.dmp.clone());
+    let mut runner = LocalRunner::new(Arm2Robot::default(), spec.dmp.clone());
     let mut maps = MapCache::new(spec.dmp.clone());
     let task = Task(vec![ShapeFamily::shape_of_index(index), load]);
     let theta0 = Theta::zeros(spec.dof, spec.dmp.params_per_dof());

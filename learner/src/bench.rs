@@ -29,10 +29,10 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use skillmem_edge::robot::shapes::ShapeFamily;
 use skillmem_edge::rt::pacing::Pacer;
 use skillmem_edge::rt::scheduling::{realtime_cpu, request_realtime};
 use skillmem_edge::rt::steal::steal_ms;
+use skillmem_robots::robot::shapes::ShapeFamily;
 use skillmem_shared::dmp::{DmpConfig, Theta};
 use skillmem_shared::keys;
 use skillmem_shared::msg::{EdgeStatus, NodeId, RolloutCommand, RolloutId};
@@ -40,11 +40,11 @@ use skillmem_shared::task::Task;
 use skillmem_shared::wire;
 use skillmem_transport::{Node, ZenohConfig};
 
-use crate::experiment::arm2::arm2_spec;
-use crate::service::edges::{EdgeLink, RemoteError};
-use crate::service::learner::LearnerService;
-use crate::service::session::train;
-use crate::service::spawn::{EdgeProcesses, EdgeProgram};
+use skillmem_learner::service::edges::{EdgeLink, RemoteError};
+use skillmem_learner::service::learner::LearnerService;
+use skillmem_learner::service::session::train;
+use skillmem_learner::service::spawn::{EdgeProcesses, EdgeProgram};
+use skillmem_learner::skills::arm2::arm2_spec;
 
 /// Percentiles of a set of durations, µs.
 #[derive(Clone, Copy, Debug)]

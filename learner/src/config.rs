@@ -94,7 +94,7 @@ fn default_wait() -> u64 {
 pub struct LearnerConfig {
     /// Learner name.
     pub id: NodeId,
-    /// Skill (this build knows `arm2`).
+    /// Skill (one of [`crate::skills::ALL`]).
     pub skill: NodeId,
     /// Training session.
     pub session: SessionConfig,
@@ -110,12 +110,8 @@ impl LearnerConfig {
             .map_err(|e| field_error(path, "learner.id", e.to_string()))?;
         let skill = NodeId::new(&raw.learner.skill)
             .map_err(|e| field_error(path, "learner.skill", e.to_string()))?;
-        if skill.as_str() != "arm2" {
-            return Err(field_error(
-                path,
-                "learner.skill",
-                format!("{skill:?} is not a skill this build knows (arm2)"),
-            ));
+        if let Err(e) = crate::skills::find(skill.as_str()) {
+            return Err(field_error(path, "learner.skill", e.to_string()));
         }
         if raw.session.min_edges == 0 {
             return Err(field_error(path, "session.min_edges", "must be at least 1"));

@@ -19,19 +19,17 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use skillmem_edge::robot::shapes::ShapeFamily;
 use skillmem_shared::msg::NodeId;
 use skillmem_shared::task::Task;
 use skillmem_transport::{Node, ZenohConfig};
 
-use crate::experiment::arm2::arm2_spec;
-use crate::experiment::fig7::test_set;
 use crate::service::learner::LearnerService;
 use crate::service::session::{evaluate, train};
 use crate::service::spawn::{EdgeProcesses, EdgeProgram};
+use crate::skills::arm2::ARM2;
 
 /// Demo parameters.
 #[derive(Clone, Debug)]
@@ -110,7 +108,7 @@ pub fn run(cfg: &DemoConfig) -> anyhow::Result<DemoSummary> {
             )
         })?,
     );
-    let spec = arm2_spec(cfg.seed);
+    let spec = (ARM2.spec)(cfg.seed);
     let service =
         LearnerService::start(node, spec, NodeId::new("learner")?, Duration::from_secs(60))?;
     eprintln!(
@@ -136,15 +134,7 @@ pub fn run(cfg: &DemoConfig) -> anyhow::Result<DemoSummary> {
     let untrained = service.latest();
 
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0xDE40);
-    let tasks: Vec<Task> = (0..cfg.samples)
-        .map(|_| {
-            let index = rng.random_range(1..=100usize);
-            Task(vec![
-                ShapeFamily::shape_of_index(index),
-                rng.random_range(0.0..=2.0),
-            ])
-        })
-        .collect();
+    let tasks: Vec<Task> = (0..cfg.samples).map(|_| (ARM2.sample)(&mut rng)).collect();
     let bar = ProgressBar::new(cfg.samples as u64);
     bar.set_style(
         ProgressStyle::with_template(
@@ -171,7 +161,7 @@ pub fn run(cfg: &DemoConfig) -> anyhow::Result<DemoSummary> {
         "demo: evaluating {} model versions on the 15-task test set",
         session.snapshots.len() + 1
     );
-    let test = test_set();
+    let test = (ARM2.test_set)();
     let mut models = vec![untrained];
     models.extend(session.snapshots.iter().cloned());
     let mse = evaluate(service.link(), &live, &models, &test)?;

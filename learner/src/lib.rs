@@ -4,11 +4,11 @@
 //!   delay estimation and DMP re-encoding on one task (paper eq. 3);
 //! * [`oselm`], [`skill_memory`] — the OS-ELM skill memory PS(τ) (paper eq. 4);
 //! * [`skill`] — one skill's bootstrapping loop (paper Fig. 3);
+//! * [`skills`] — the skills this learner knows, by name;
 //! * [`runner`] — the one capability the learner needs of a robot;
 //! * [`experiment`] — the paper's experiments;
 //! * [`service`] — the learner over zenoh: edges, the shared memory, sessions.
 
-pub mod bench;
 pub mod config;
 pub mod delay;
 pub mod demo;
@@ -21,4 +21,5 @@ pub mod runner;
 pub mod service;
 pub mod skill;
 pub mod skill_memory;
+pub mod skills;
 pub mod stop;

@@ -5,7 +5,8 @@
 //! * `serve` / `train` — the learner service, without or with a training
 //!   session ([`skillmem_learner::service`]);
 //! * `experiment fig7` — the paper's Fig. 7, in process or over K edges
-//!   ([`skillmem_learner::experiment::fig7`]);
+//!   ([`skillmem_learner::experiment::bootstrap`]);
+//! * `bench hop|rt` — benchmarks that need processes ([`bench`]);
 //! * `edge-worker` (hidden) — the edge's `run`, so that this binary can spawn
 //!   simulated edges.
 
@@ -14,19 +15,22 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+mod bench;
+
 use anyhow::Context;
-use clap::{Parser, Subcommand, ValueEnum};
-use rand::{Rng, SeedableRng};
+use clap::{Parser, Subcommand};
+use rand::SeedableRng;
 use skillmem_edge::cli::RunArgs;
-use skillmem_edge::robot::shapes::ShapeFamily;
 use skillmem_learner::config::{LearnerConfig, SessionConfig};
 use skillmem_learner::demo::{self, DemoConfig};
-use skillmem_learner::experiment::arm2::arm2_spec;
-use skillmem_learner::experiment::fig7;
+use skillmem_learner::experiment::bootstrap::{self, Figure, RunnerFactory};
+use skillmem_learner::experiment::fig7::FIG7;
 use skillmem_learner::service::edges::{EdgeLink, EdgePool, PooledRunner};
 use skillmem_learner::service::learner::LearnerService;
 use skillmem_learner::service::session::train;
 use skillmem_learner::service::spawn::{EdgeProcesses, EdgeProgram};
+use skillmem_learner::skills::{self, SkillDef};
+use skillmem_robots::kind::PlantKind;
 use skillmem_shared::msg::NodeId;
 use skillmem_shared::task::Task;
 use skillmem_transport::{Node, ZenohConfig};
@@ -147,6 +151,9 @@ struct ServiceArgs {
     /// Learner name.
     #[arg(long, default_value = "learner-1")]
     id: NodeId,
+    /// Skill to serve (arm2).
+    #[arg(long, default_value = "arm2")]
+    skill: String,
     /// zenoh endpoint to listen on (repeatable).
     #[arg(long, default_values_t = vec!["tcp/127.0.0.1:7447".to_string()])]
     listen: Vec<String>,
@@ -171,10 +178,39 @@ impl ServiceArgs {
     }
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum PlantKind {
-    /// The compliant 2-DOF planar arm.
-    Arm2,
+/// The flags of a bootstrapping experiment (fig7).
+#[derive(clap::Args, Clone)]
+struct BootstrapArgs {
+    /// Plant model (arm2).
+    #[arg(long)]
+    plant: Option<PlantKind>,
+    /// Repetitions (each with its own seed for task order and hidden weights).
+    #[arg(long, default_value_t = 10)]
+    reps: usize,
+    /// Training samples consolidated per repetition.
+    #[arg(long, default_value_t = 15)]
+    samples: usize,
+    /// Master seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Output directory [default: out/<figure>].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// ILC stop tolerance, absolute joint MSE in the skill's unit (default: the skill's).
+    #[arg(long)]
+    tolerance: Option<f64>,
+    /// Edge processes to run the rollouts on (0: in this process).
+    #[arg(long, default_value_t = 0)]
+    edges: usize,
+    /// Learner port on 127.0.0.1 when --edges > 0; the edges use the next ones.
+    #[arg(long, default_value_t = 7460)]
+    port: u16,
+    /// Edge program (e.g. target/release/skillmem-edge); default: this binary's edge-worker.
+    #[arg(long)]
+    edge_bin: Option<PathBuf>,
 }
 
 #[derive(Subcommand)]
@@ -184,38 +220,7 @@ enum Experiment {
     ///
     /// Writes DIR/fig7.csv (rep,n,test_mse,zero_ffwd_mse,rollouts),
     /// DIR/fig7_tasks.csv and DIR/fig7.md.
-    Fig7 {
-        /// Plant model.
-        #[arg(long, value_enum, default_value = "arm2")]
-        plant: PlantKind,
-        /// Repetitions (each with its own seed for task order and hidden weights).
-        #[arg(long, default_value_t = 10)]
-        reps: usize,
-        /// Training samples consolidated per repetition.
-        #[arg(long, default_value_t = 15)]
-        samples: usize,
-        /// Master seed.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Output directory.
-        #[arg(long, default_value = "out/fig7")]
-        out: PathBuf,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// ILC stop tolerance, absolute joint MSE in rad² (default: the skill's, 1e-5).
-        #[arg(long)]
-        tolerance: Option<f64>,
-        /// Edge processes to run the rollouts on (0: in this process).
-        #[arg(long, default_value_t = 0)]
-        edges: usize,
-        /// Learner port on 127.0.0.1 when --edges > 0; the edges use the next ones.
-        #[arg(long, default_value_t = 7460)]
-        port: u16,
-        /// Edge program (e.g. target/release/skillmem-edge); default: this binary's edge-worker.
-        #[arg(long)]
-        edge_bin: Option<PathBuf>,
-    },
+    Fig7(BootstrapArgs),
 }
 
 fn init_log() {
@@ -237,23 +242,39 @@ fn shutdown_flag() -> anyhow::Result<Arc<AtomicBool>> {
     Ok(flag)
 }
 
-/// The service's name and zenoh settings, and the session settings of a
-/// configuration file if one was given.
+/// The service's name, skill and zenoh settings, and the session settings
+/// of a configuration file if one was given.
 fn service_settings(
     args: &ServiceArgs,
-) -> anyhow::Result<(NodeId, ZenohConfig, Option<SessionConfig>)> {
+) -> anyhow::Result<(
+    NodeId,
+    &'static SkillDef,
+    ZenohConfig,
+    Option<SessionConfig>,
+)> {
     match &args.config {
         Some(path) => {
             let c = LearnerConfig::load(path)?;
-            Ok((c.id, c.zenoh, Some(c.session)))
+            let skill = skills::find(c.skill.as_str())?;
+            Ok((c.id, skill, c.zenoh, Some(c.session)))
         }
-        None => Ok((args.id.clone(), args.zenoh(), None)),
+        None => Ok((
+            args.id.clone(),
+            skills::find(&args.skill)?,
+            args.zenoh(),
+            None,
+        )),
     }
 }
 
-fn start_service(id: NodeId, zenoh: &ZenohConfig, seed: u64) -> anyhow::Result<LearnerService> {
+fn start_service(
+    id: NodeId,
+    skill: &SkillDef,
+    zenoh: &ZenohConfig,
+    seed: u64,
+) -> anyhow::Result<LearnerService> {
     let node = Arc::new(Node::open(zenoh).context("cannot open the zenoh session")?);
-    LearnerService::start(node, arm2_spec(seed), id, Duration::from_secs(60))
+    LearnerService::start(node, (skill.spec)(seed), id, Duration::from_secs(60))
 }
 
 /// Greets edges as they join (woken by their liveliness), and looks at
@@ -273,9 +294,9 @@ fn main() -> anyhow::Result<()> {
     init_log();
     match Cli::parse().command {
         Command::EdgeWorker(args) => skillmem_edge::cli::run_edge(args),
-        Command::BenchPong { listen, connect } => skillmem_learner::bench::pong(listen, connect),
+        Command::BenchPong { listen, connect } => bench::pong(listen, connect),
         Command::Bench(Bench::Hop { count, port }) => {
-            let rows = skillmem_learner::bench::hop(port, count)?;
+            let rows = bench::hop(port, count)?;
             println!("| rate | raw zenoh one-way p50 / p99 (µs) | θ hop p50 / p99 (µs) | θ hop p50 / raw p50 |");
             println!("|---|---|---|---|");
             for r in rows {
@@ -296,7 +317,7 @@ fn main() -> anyhow::Result<()> {
             port,
             load_edges,
         }) => {
-            let r = skillmem_learner::bench::rt(port, seconds, load_edges)?;
+            let r = bench::rt(port, seconds, load_edges)?;
             let t = r.status.timing;
             println!(
                 "realtime edge over {:.1} s while training ({} rollouts in all): {} ticks, {} overruns ({:.2} per 10,000), period error p50 {} µs, p99 {} µs, max {} µs; tick p50 {} µs, p99 {} µs; scheduling: {}",
@@ -353,9 +374,9 @@ fn main() -> anyhow::Result<()> {
         }
         Command::Serve(args) => {
             let shutdown = shutdown_flag()?;
-            let (id, zenoh, _) = service_settings(&args)?;
-            let service = start_service(id.clone(), &zenoh, 1)?;
-            eprintln!("learner {id} serving skill arm2; Ctrl-C stops");
+            let (id, skill, zenoh, _) = service_settings(&args)?;
+            let service = start_service(id.clone(), skill, &zenoh, 1)?;
+            eprintln!("learner {id} serving skill {}; Ctrl-C stops", skill.name);
             serve_until(&service, &shutdown);
             Ok(())
         }
@@ -368,12 +389,12 @@ fn main() -> anyhow::Result<()> {
             keep_serving,
         } => {
             let shutdown = shutdown_flag()?;
-            let (id, zenoh, session) = service_settings(&args)?;
+            let (id, skill, zenoh, session) = service_settings(&args)?;
             let (samples, seed, min_edges, wait_s) = match session {
                 Some(s) => (s.samples, s.seed, s.min_edges, s.wait_s),
                 None => (samples, seed, min_edges, wait_s),
             };
-            let service = start_service(id, &zenoh, seed)?;
+            let service = start_service(id, skill, &zenoh, seed)?;
             let live = service
                 .link()
                 .wait_for_edges(min_edges, Duration::from_secs(wait_s));
@@ -384,19 +405,12 @@ fn main() -> anyhow::Result<()> {
             );
             service.greet_new_edges(Duration::ZERO);
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x7A1);
-            let tasks: Vec<Task> = (0..samples)
-                .map(|_| {
-                    Task(vec![
-                        ShapeFamily::shape_of_index(rng.random_range(1..=100usize)),
-                        rng.random_range(0.0..=2.0),
-                    ])
-                })
-                .collect();
+            let tasks: Vec<Task> = (0..samples).map(|_| (skill.sample)(&mut rng)).collect();
             eprintln!("training {samples} tasks on {} edges", live.len());
             let result = train(&service, tasks, &live, &|edge, r| {
                 eprintln!(
-                    "  version {} from {edge}: {} rollouts, MSE {:.2e} → {:.2e} rad²",
-                    r.version, r.rollouts, r.first_mse, r.best_mse
+                    "  version {} from {edge}: {} rollouts, MSE {:.2e} → {:.2e} {}",
+                    r.version, r.rollouts, r.first_mse, r.best_mse, skill.mse_unit
                 );
             })?;
             eprintln!(
@@ -408,83 +422,102 @@ fn main() -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Experiment(Experiment::Fig7 {
-            plant: PlantKind::Arm2,
-            reps,
-            samples,
-            seed,
-            out,
-            threads,
-            tolerance,
-            edges,
-            port,
-            edge_bin,
-        }) => {
-            anyhow::ensure!(reps > 0, "--reps must be at least 1");
-            let threads = threads
-                .unwrap_or_else(|| {
-                    if edges > 0 {
-                        edges
-                    } else {
-                        std::thread::available_parallelism().map_or(1, usize::from)
-                    }
-                })
-                .min(reps);
-            let config = fig7::Fig7Config {
-                reps,
-                samples,
-                seed,
-                tolerance_mse: tolerance,
-            };
-            let start = Instant::now();
-            eprintln!("fig7: {reps} repetitions × {samples} samples on {threads} threads, {edges} edge processes");
-            // With edges: a learner node, K edge processes, a pool of idle edges.
-            let remote = if edges > 0 {
-                let node = Arc::new(Node::open(&ZenohConfig::loopback(port, &[]))?);
-                let link = EdgeLink::new(node, NodeId::new("arm2")?, Duration::from_secs(60))?;
-                let program = match edge_bin {
-                    Some(p) => EdgeProgram::skillmem_edge(p),
-                    None => EdgeProgram::this_executable()?,
-                };
-                let procs = EdgeProcesses::spawn(&program, "edge-", edges, port + 1, port, "max")?;
-                let live = link.wait_for_edges(edges, Duration::from_secs(60));
-                anyhow::ensure!(
-                    live.len() >= edges,
-                    "only {} of {edges} edges came up",
-                    live.len()
-                );
-                Some((link, EdgePool::new(live), procs))
-            } else {
-                None
-            };
-            let factory: Box<fig7::RunnerFactory<'_>> = match &remote {
-                Some((link, pool, _)) => Box::new(move || {
-                    Box::new(PooledRunner {
-                        link: link.clone(),
-                        pool: pool.clone(),
-                        dmp: arm2_spec(0).dmp,
-                    })
-                }),
-                None => fig7::in_process(),
-            };
-            let result = fig7::run_with(&config, threads, factory.as_ref(), &|r| {
-                let rollouts: usize = r.tasks.iter().map(|t| t.rollouts).sum();
-                eprintln!(
-                    "  rep {} done after {:.1} s: {} ILC rollouts, final test_mse {:.3e}",
-                    r.rep,
-                    start.elapsed().as_secs_f64(),
-                    rollouts,
-                    r.test_mse.last().copied().unwrap_or(f64::NAN)
-                );
-            })?;
-            let summary = fig7::write(&result, &out)?;
-            println!("{summary}");
-            eprintln!(
-                "wrote {} in {:.1} s",
-                out.join("fig7.csv").display(),
-                start.elapsed().as_secs_f64()
-            );
-            Ok(())
-        }
+        Command::Experiment(Experiment::Fig7(args)) => run_bootstrap(&FIG7, args),
     }
+}
+
+/// Runs a bootstrapping figure in process or over spawned edges and writes its reports.
+fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
+    let BootstrapArgs {
+        plant,
+        reps,
+        samples,
+        seed,
+        out,
+        threads,
+        tolerance,
+        edges,
+        port,
+        edge_bin,
+    } = args;
+    let skill = figure.skill;
+    if let Some(plant) = plant {
+        anyhow::ensure!(
+            plant == skill.plant,
+            "{} is the {} skill's figure; --plant {plant} is not its plant ({})",
+            figure.name,
+            skill.name,
+            skill.plant
+        );
+    }
+    anyhow::ensure!(reps > 0, "--reps must be at least 1");
+    let out = out.unwrap_or_else(|| PathBuf::from("out").join(figure.name));
+    let threads = threads
+        .unwrap_or_else(|| {
+            if edges > 0 {
+                edges
+            } else {
+                std::thread::available_parallelism().map_or(1, usize::from)
+            }
+        })
+        .min(reps);
+    let config = bootstrap::BootstrapConfig {
+        reps,
+        samples,
+        seed,
+        tolerance_mse: tolerance,
+    };
+    let start = Instant::now();
+    eprintln!(
+        "{}: {reps} repetitions × {samples} samples on {threads} threads, {edges} edge processes",
+        figure.name
+    );
+    // With edges: a learner node, K edge processes, a pool of idle edges.
+    let remote = if edges > 0 {
+        let node = Arc::new(Node::open(&ZenohConfig::loopback(port, &[]))?);
+        let link = EdgeLink::new(node, NodeId::new(skill.name)?, Duration::from_secs(60))?;
+        let program = match edge_bin {
+            Some(p) => EdgeProgram::skillmem_edge(p),
+            None => EdgeProgram::this_executable()?,
+        };
+        let procs = EdgeProcesses::spawn(&program, "edge-", edges, port + 1, port, "max")?;
+        let live = link.wait_for_edges(edges, Duration::from_secs(60));
+        anyhow::ensure!(
+            live.len() >= edges,
+            "only {} of {edges} edges came up",
+            live.len()
+        );
+        Some((link, EdgePool::new(live), procs))
+    } else {
+        None
+    };
+    let dmp = (skill.spec)(0).dmp;
+    let factory: Box<RunnerFactory<'_>> = match &remote {
+        Some((link, pool, _)) => Box::new(move || {
+            Box::new(PooledRunner {
+                link: link.clone(),
+                pool: pool.clone(),
+                dmp: dmp.clone(),
+            })
+        }),
+        None => bootstrap::in_process(figure),
+    };
+    let result = bootstrap::run_with(figure, &config, threads, factory.as_ref(), &|r| {
+        let rollouts: usize = r.tasks.iter().map(|t| t.rollouts).sum();
+        eprintln!(
+            "  rep {} done after {:.1} s: {} ILC rollouts, final test_mse {:.3e}",
+            r.rep,
+            start.elapsed().as_secs_f64(),
+            rollouts,
+            r.test_mse.last().copied().unwrap_or(f64::NAN)
+        );
+    })?;
+    let summary = bootstrap::write(&result, &out)?;
+    println!("{summary}");
+    eprintln!(
+        "wrote {} in {:.1} s",
+        out.join(format!("{}.csv", figure.name)).display(),
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
 }

@@ -9,11 +9,11 @@ use std::path::PathBuf;
 use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
 
-use skillmem_edge::robot::shapes::ShapeFamily;
-use skillmem_learner::experiment::arm2::arm2_spec;
 use skillmem_learner::service::learner::LearnerService;
 use skillmem_learner::service::session::train;
 use skillmem_learner::service::spawn::{EdgeProcesses, EdgeProgram};
+use skillmem_learner::skills::arm2::arm2_spec;
+use skillmem_robots::robot::shapes::ShapeFamily;
 use skillmem_shared::keys;
 use skillmem_shared::msg::{EdgeStatus, ExecRequest, LearnerStatus, NodeId, RolloutOutcome};
 use skillmem_shared::task::Task;
@@ -219,7 +219,7 @@ fn an_edge_executes_from_its_local_model_with_the_learner_stopped() {
     // It used PS(τ) of the trained memory: far better than zero feed-forward on a trained task.
     let theta = trained.predict(&task).expect("in space");
     assert!(!theta.is_zero());
-    let robot = skillmem_edge::robot::arm2::Arm2Robot::default();
+    let robot = skillmem_robots::robot::arm2::Arm2Robot::default();
     let zero = robot
         .execute(&task, &robot.zero_ffwd())
         .expect("runs")

@@ -6,23 +6,25 @@
 //! * ILC alone on shape #50 at 1 kg reaches ≤ 0.01 × its zero-feed-forward MSE.
 //! * PID alone misses the path by ≥ 2 cm RMS at 2 kg.
 
-use skillmem_edge::robot::arm2::Arm2Robot;
-use skillmem_edge::robot::shapes::ShapeFamily;
-use skillmem_learner::experiment::arm2::{arm2_spec, Arm2Runner};
-use skillmem_learner::experiment::fig7::{self, Fig7Config};
+use skillmem_learner::experiment::bootstrap::{self, BootstrapConfig};
+use skillmem_learner::experiment::fig7::FIG7;
+use skillmem_learner::experiment::local::LocalRunner;
 use skillmem_learner::skill::Skill;
+use skillmem_learner::skills::arm2::arm2_spec;
+use skillmem_robots::robot::arm2::Arm2Robot;
+use skillmem_robots::robot::shapes::ShapeFamily;
 use skillmem_shared::task::Task;
 
 #[test]
 fn fig7_shows_the_bootstrapping_effect() {
-    let config = Fig7Config {
+    let config = BootstrapConfig {
         reps: 3,
         samples: 15,
         seed: 1,
         tolerance_mse: None,
     };
-    let result = fig7::run(&config, 2, &|_| {}).expect("experiment runs");
-    let means = fig7::means(&result);
+    let result = bootstrap::run(&FIG7, &config, 2, &|_| {}).expect("experiment runs");
+    let means = bootstrap::means(&result);
     let zero = result.zero_ffwd_mse;
     assert!(
         (means[0].0 / zero - 1.0).abs() < 0.01,
@@ -35,8 +37,8 @@ fn fig7_shows_the_bootstrapping_effect() {
         means[10].0,
         means[10].0 / zero
     );
-    let early = fig7::mean_rollouts(&result, 1, 3);
-    let late = fig7::mean_rollouts(&result, 11, 15);
+    let early = bootstrap::mean_rollouts(&result, 1, 3);
+    let late = bootstrap::mean_rollouts(&result, 11, 15);
     assert!(
         late <= 0.6 * early,
         "rollouts {late} (n = 11..15) vs {early} (n = 1..3)"
@@ -48,7 +50,7 @@ fn fig7_shows_the_bootstrapping_effect() {
 #[test]
 fn ilc_alone_on_shape_50_at_1_kg_reaches_a_hundredth_of_the_error() {
     let spec = arm2_spec(0);
-    let mut runner = Arm2Runner::new(Arm2Robot::default(), spec.dmp.clone());
+    let mut runner = LocalRunner::new(Arm2Robot::default(), spec.dmp.clone());
     let mut skill = Skill::new(spec).expect("valid spec");
     let task = Task(vec![ShapeFamily::shape_of_index(50), 1.0]);
     let out = skill.optimize(&mut runner, &task).expect("runs");

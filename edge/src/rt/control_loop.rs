@@ -1,21 +1,31 @@
 //! The control loop: one thread, one station, jobs in, finished jobs out.
 //!
 //! ```text
-//! state Idle:    pop a job if any → station.begin(setup, start pose) → Playing
-//! state Playing: station.tick(run); when the run is done → push the job back → Idle
-//! every tick:    pace (realtime: absolute deadline; max: none), time the tick,
-//!                push a TickSample (dropped and counted if the ring is full)
+//! state Idle:           pop a job if any → station.begin(setup, run) → Playing
+//!                       none → station.hold() (realtime) / sleep (max)
+//! state Playing:        station.tick(run); done → push the job back → Idle
+//!                       plant fault → station.safe(), job back with the fault → Safe
+//! state Safe { fault }: station.safe() every tick; a new job → begin → Playing
+//! every tick:           pace (realtime: absolute deadline; max: none), time the
+//!                       tick, push a TickSample (dropped and counted if full)
 //! ```
 //!
-//! Idle in realtime pacing holds the pose (the robot is still controlled);
-//! idle in max pacing sleeps 200 µs per iteration instead of burning a core.
-//! [`ControlLoop::step`] is one iteration without pacing, for tests.
+//! The period is the robot's feedback tick ([`Robot::tick_period_s`]: 1 ms for
+//! arm2); buffers are sized by the station, not here. Idle in realtime pacing
+//! holds the pose (the robot is still controlled); idle in max pacing sleeps
+//! 200 µs per iteration instead of burning a core. A fault in `hold` also
+//! leads to Safe. [`ControlLoop::step`] is one iteration without pacing, for
+//! tests.
+//!
+//! [`Robot::tick_period_s`]: skillmem_robots::robot::Robot::tick_period_s
 
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
+use skillmem_robots::plant::PlantFault;
+use skillmem_robots::station::Station;
+
 use super::pacing::{Pacer, Pacing};
-use super::station::Station;
 use crate::link::{Job, RtEnd, TickSample};
 
 // The job is moved in once per rollout and never copied per tick; boxing it
@@ -24,6 +34,18 @@ use crate::link::{Job, RtEnd, TickSample};
 enum State<S> {
     Idle,
     Playing(Job<S>),
+    Safe(PlantFault),
+}
+
+/// What one iteration did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Step {
+    /// A rollout tick ran.
+    Played,
+    /// Nothing to play.
+    Idle,
+    /// In the safe state after a fault.
+    Safe(PlantFault),
 }
 
 /// The loop's state; run it with [`ControlLoop::run`] on its own thread.
@@ -31,7 +53,6 @@ pub struct ControlLoop<T: Station> {
     station: T,
     end: RtEnd<T::Setup>,
     state: State<T::Setup>,
-    start: [f64; 8],
 }
 
 impl<T: Station> ControlLoop<T> {
@@ -42,37 +63,49 @@ impl<T: Station> ControlLoop<T> {
             station,
             end,
             state: State::Idle,
-            start: [0.0; 8],
         }
     }
 
-    /// One iteration: take a job when idle, tick, hand back a finished job.
-    /// Returns true if a rollout tick ran (false: idle).
-    pub fn step(&mut self) -> bool {
-        if let State::Idle = self.state {
+    /// One iteration: take a job when idle or safe, tick, hand back a
+    /// finished (or failed) job.
+    pub fn step(&mut self) -> Step {
+        if !matches!(self.state, State::Playing(_)) {
             if let Ok(job) = self.end.jobs.pop() {
-                job.run.start_pose(&mut self.start);
-                self.station.begin(&job.setup, &self.start);
+                self.station.begin(&job.setup, &job.run);
+                self.end.counters.safe.store(false, Ordering::Relaxed);
                 self.state = State::Playing(job);
             }
         }
-        let played = match &mut self.state {
-            State::Playing(job) => {
-                self.station.tick(&mut job.run);
-                true
+        let outcome = match &mut self.state {
+            State::Playing(job) => match self.station.tick(&mut job.run) {
+                Ok(_) if job.run.is_done() => Some(None),
+                Ok(_) => None,
+                Err(fault) => Some(Some(fault)),
+            },
+            State::Idle => return Step::Idle,
+            State::Safe(fault) => {
+                self.station.safe();
+                return Step::Safe(*fault);
             }
-            State::Idle => false,
         };
-        if let State::Playing(job) = &self.state {
-            if job.run.is_done() {
-                if let State::Playing(job) = std::mem::replace(&mut self.state, State::Idle) {
-                    // Capacity 2 and at most one job in flight: never full.
-                    let _ = self.end.done.push(job);
-                    self.end.counters.rollouts.fetch_add(1, Ordering::Relaxed);
+        if let Some(fault) = outcome {
+            let next = match fault {
+                Some(f) => {
+                    self.station.safe();
+                    self.end.counters.safe.store(true, Ordering::Relaxed);
+                    self.end.counters.faults.fetch_add(1, Ordering::Relaxed);
+                    State::Safe(f)
                 }
+                None => State::Idle,
+            };
+            if let State::Playing(mut job) = std::mem::replace(&mut self.state, next) {
+                job.fault = fault;
+                // Capacity 2 and at most one job in flight: never full.
+                let _ = self.end.done.push(job);
+                self.end.counters.rollouts.fetch_add(1, Ordering::Relaxed);
             }
         }
-        played
+        Step::Played
     }
 
     /// Runs until the comms side sets `stop`. `period` is the realtime tick period.
@@ -83,14 +116,20 @@ impl<T: Station> ControlLoop<T> {
                 Pacing::Realtime => pacer.wait(),
                 Pacing::Max => (Instant::now(), 0),
             };
-            let played = self.step();
-            if !played {
-                match pacing {
-                    Pacing::Realtime => self.station.hold(),
-                    Pacing::Max => {
-                        std::thread::sleep(Duration::from_micros(200));
-                        continue;
+            match self.step() {
+                Step::Played => {}
+                Step::Safe(_) if pacing == Pacing::Realtime => {}
+                Step::Idle if pacing == Pacing::Realtime => {
+                    if let Err(fault) = self.station.hold() {
+                        self.station.safe();
+                        self.end.counters.safe.store(true, Ordering::Relaxed);
+                        self.end.counters.faults.fetch_add(1, Ordering::Relaxed);
+                        self.state = State::Safe(fault);
                     }
+                }
+                Step::Idle | Step::Safe(_) => {
+                    std::thread::sleep(Duration::from_micros(200));
+                    continue;
                 }
             }
             let end = Instant::now();

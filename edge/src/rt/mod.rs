@@ -25,5 +25,4 @@
 pub mod control_loop;
 pub mod pacing;
 pub mod scheduling;
-pub mod station;
 pub mod steal;

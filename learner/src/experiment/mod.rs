@@ -1,8 +1,12 @@
-//! The paper's experiments, run in one process (DESIGN.md §6).
+//! The paper's experiments (DESIGN.md §6).
 //!
-//! This is the one place where the learner links the edge library: the
-//! in-process runner executes the robot model directly, so experiments need
-//! no processes. The learner service itself stays robot-agnostic.
+//! * [`bootstrap`] — the bootstrapping protocol of Fig. 7 and Fig. 9, for any
+//!   skill; [`fig7`] is its arm2 configuration;
+//! * [`local`] — the in-process runner: the one place where the learner runs
+//!   robot models itself (through `skillmem-robots`: plants, controllers and
+//!   the job builder, no processes), so experiments need no edges. The
+//!   learner service stays robot-agnostic.
 
-pub mod arm2;
+pub mod bootstrap;
 pub mod fig7;
+pub mod local;

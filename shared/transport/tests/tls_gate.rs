@@ -29,7 +29,7 @@ fn tcp_endpoints_are_not_refused_by_the_gate() {
 #[test]
 fn the_router_deployment_config_needs_the_tls_build() {
     let file =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy/zenoh/client.json5");
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy/zenoh/client.json5");
     let config = ZenohConfig {
         config_file: Some(file),
         mode: skillmem_transport::ZenohMode::Client,

@@ -1,9 +1,9 @@
 //! PID-only tracking of the arm2 task: tip RMS error and joint MSE per load.
 //!
-//! `cargo run --release -p skillmem-edge --example pid_baseline`
+//! `cargo run --release -p skillmem-robots --example pid_baseline`
 
-use skillmem_edge::robot::arm2::Arm2Robot;
-use skillmem_edge::robot::shapes::ShapeFamily;
+use skillmem_robots::robot::arm2::Arm2Robot;
+use skillmem_robots::robot::shapes::ShapeFamily;
 use skillmem_shared::task::Task;
 
 fn main() -> anyhow::Result<()> {

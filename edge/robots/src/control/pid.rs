@@ -102,6 +102,7 @@ impl FeedbackController for Pid {
         qd_ref: &[f64],
         sensed: &Sensed,
         u_ffwd: &[f64],
+        u_fb: &mut [f64],
         out: &mut [f64],
     ) -> bool {
         let mut saturated = false;
@@ -122,6 +123,7 @@ impl FeedbackController for Pid {
                 }
             }
             out[j] = u;
+            u_fb[j] = u - u_ffwd[j];
         }
         saturated
     }
@@ -141,14 +143,14 @@ mod tests {
         };
         let mut pid = Pid::new(vec![g], 0.001);
         let sensed = Sensed::new(1);
-        let mut out = [0.0];
+        let (mut out, mut fb) = ([0.0], [0.0]);
         for _ in 0..10_000 {
-            assert!(pid.command(&[1.0], &[0.0], &sensed, &[0.0], &mut out));
+            assert!(pid.command(&[1.0], &[0.0], &sensed, &[0.0], &mut fb, &mut out));
             assert_eq!(out[0], 5.0);
         }
         // The integrator did not grow past the limit: the error reversing
         // brings the output off saturation at once.
-        pid.command(&[-1.0], &[0.0], &sensed, &[0.0], &mut out);
+        pid.command(&[-1.0], &[0.0], &sensed, &[0.0], &mut fb, &mut out);
         assert!(out[0] < 5.0, "wound up: {}", out[0]);
     }
 
@@ -157,8 +159,16 @@ mod tests {
         let mut pid = Pid::new(PidGains::arm2_default().to_vec(), 0.001);
         pid.reset(&[12.0, -3.0]);
         let sensed = Sensed::new(2);
-        let mut out = [0.0; 2];
-        pid.command(&[0.0, 0.0], &[0.0, 0.0], &sensed, &[1.0, 1.0], &mut out);
+        let (mut out, mut fb) = ([0.0; 2], [0.0; 2]);
+        pid.command(
+            &[0.0, 0.0],
+            &[0.0, 0.0],
+            &sensed,
+            &[1.0, 1.0],
+            &mut fb,
+            &mut out,
+        );
         assert!((out[0] - 13.0).abs() < 1e-12 && (out[1] + 2.0).abs() < 1e-12);
+        assert!((fb[0] - 12.0).abs() < 1e-12 && (fb[1] + 3.0).abs() < 1e-12);
     }
 }

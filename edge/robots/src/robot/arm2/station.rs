@@ -1,27 +1,16 @@
-//! What the control loop drives: a plant with its feedback controller.
+//! The arm2 station: the simulated arm with its PID.
 //!
-//! A [`Station`] starts a rollout (`begin`: for a simulated plant, reset to
-//! the start pose with the task's load; for a robot, nothing to reset), runs
-//! its ticks, and holds the pose between rollouts in realtime pacing. All three
-//! run on the control thread and must not allocate.
+//! `begin` re-creates the arm at rest in static equilibrium at the
+//! reference's start pose with the task's load and preloads the PID with the
+//! holding torques (a plain value: no allocation); between rollouts the PID
+//! holds the pose where the last one ended.
 
 use crate::control::pid::Pid;
 use crate::control::FeedbackController;
 use crate::plant::arm2::{Arm2, Arm2Params};
-use crate::plant::{Plant, Sensed};
+use crate::plant::{Plant, PlantFault, Sensed};
 use crate::rollout::RolloutRun;
-
-/// A plant and its controller, driven by the control loop.
-pub trait Station: Send + 'static {
-    /// Per-rollout set-up sent with each job.
-    type Setup: Send + 'static;
-    /// Prepares a rollout that starts at `start` (reference's first sample).
-    fn begin(&mut self, setup: &Self::Setup, start: &[f64]);
-    /// One feedback tick of `run`; false once the run is done.
-    fn tick(&mut self, run: &mut RolloutRun<'static>) -> bool;
-    /// One tick between rollouts: hold the last pose.
-    fn hold(&mut self);
-}
+use crate::station::Station;
 
 /// Set-up of one arm2 rollout.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -38,6 +27,7 @@ pub struct Arm2Station {
     hold: [f64; 2],
     sensed: Sensed,
     command: [f64; 2],
+    u_fb: [f64; 2],
 }
 
 impl Arm2Station {
@@ -51,6 +41,7 @@ impl Arm2Station {
             hold: [0.0; 2],
             sensed: Sensed::new(2),
             command: [0.0; 2],
+            u_fb: [0.0; 2],
         }
     }
 }
@@ -58,37 +49,46 @@ impl Arm2Station {
 impl Station for Arm2Station {
     type Setup = Arm2Setup;
 
-    fn begin(&mut self, setup: &Arm2Setup, start: &[f64]) {
+    fn begin(&mut self, setup: &Arm2Setup, run: &RolloutRun<'_>) {
+        let mut start = [0.0; 2];
+        run.start_pose(&mut start);
         // A simulated arm is re-created in its rest pose with the task's load
         // (a plain value: no allocation).
         self.plant = Arm2::new(Arm2Params {
             load_kg: setup.load_kg,
             ..self.params
         });
-        let hold = self.plant.rest_at([start[0], start[1]]);
+        let hold = self.plant.rest_at(start);
         self.pid.reset(&hold);
-        self.hold = [start[0], start[1]];
+        self.hold = start;
     }
 
-    fn tick(&mut self, run: &mut RolloutRun<'static>) -> bool {
-        let more = run.tick(&mut self.plant, &mut self.pid);
+    fn tick(&mut self, run: &mut RolloutRun<'_>) -> Result<bool, PlantFault> {
+        let more = run.tick(&mut self.plant, &mut self.pid)?;
         if run.is_done() {
             // Hold where the rollout ended.
             self.plant.sense(&mut self.sensed);
             self.hold = [self.sensed.q[0], self.sensed.q[1]];
         }
-        more
+        Ok(more)
     }
 
-    fn hold(&mut self) {
+    fn hold(&mut self) -> Result<(), PlantFault> {
         self.plant.sense(&mut self.sensed);
         self.pid.command(
             &self.hold,
             &[0.0, 0.0],
             &self.sensed,
             &[0.0, 0.0],
+            &mut self.u_fb,
             &mut self.command,
         );
-        self.plant.step(&self.command);
+        self.plant.step(&self.command)
+    }
+
+    fn safe(&mut self) {
+        // Nothing to vent: hold the pose (a fault does not happen to a
+        // simulated arm).
+        self.plant.safe();
     }
 }

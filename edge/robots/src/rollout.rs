@@ -8,8 +8,9 @@
 //! ```
 //!
 //! The record stores q̃ and q at the first tick of each control period, the
-//! held `u_ffwd[n]`, and the feedback part `u − u_ffwd` averaged over the
-//! period ([`skillmem_shared::rollout`] defines the layout). [`execute`] runs
+//! held `u_ffwd[n]`, and the controller's feedback share `u_fb` (arm2:
+//! `u − u_ffwd`; see [`crate::control`]) averaged over the period
+//! ([`skillmem_shared::rollout`] defines the layout). [`execute`] runs
 //! as fast as the CPU allows (simulated plants); the fixed-rate loop of the
 //! edge process steps the same [`RolloutRun::tick`] against a clock.
 //! After [`RolloutRun::new`] the ticks do not allocate.
@@ -21,8 +22,32 @@ use skillmem_shared::signal::Signal;
 use thiserror::Error;
 
 use crate::control::FeedbackController;
-use crate::plant::{Plant, Sensed};
+use crate::plant::{Plant, PlantFault, Sensed};
 use crate::trajectory::JointTrajectory;
+
+/// The sizes of a plant and its controller: DOF, command values, pressure
+/// readings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Layout {
+    /// Controlled DOF (= feed-forward channels).
+    pub dof: usize,
+    /// Command values per tick.
+    pub actuators: usize,
+    /// Pressure readings per sense.
+    pub pressures: usize,
+}
+
+impl Layout {
+    /// The layout of `plant`.
+    #[must_use]
+    pub fn of<P: Plant>(plant: &P) -> Self {
+        Self {
+            dof: plant.dof(),
+            actuators: plant.actuators(),
+            pressures: plant.pressures(),
+        }
+    }
+}
 
 /// Why a rollout could not start.
 #[derive(Debug, Error, PartialEq)]
@@ -38,6 +63,14 @@ pub enum RolloutError {
         reference: usize,
         /// Feed-forward channels.
         ffwd: usize,
+    },
+    /// Plant and controller disagree on the number of actuator commands.
+    #[error("the plant takes {plant} commands, the controller writes {controller}")]
+    Actuators {
+        /// Plant's.
+        plant: usize,
+        /// Controller's.
+        controller: usize,
     },
     /// The reference does not cover `len(u_ffwd) × substeps` ticks.
     #[error("reference has {ticks} ticks, feed-forward {samples} samples × {substeps} ticks each")]
@@ -63,6 +96,7 @@ pub struct RolloutRun<'a> {
     q_ref: Vec<f64>,
     qd_ref: Vec<f64>,
     ffwd: Vec<f64>,
+    u_fb: Vec<f64>,
     command: Vec<f64>,
     record: RolloutRecord,
 }
@@ -77,22 +111,35 @@ impl<'a> RolloutRun<'a> {
         u_ffwd: Cow<'a, Signal>,
         substeps: usize,
     ) -> Result<Self, RolloutError> {
-        Self::for_dof(plant.dof(), controller.dof(), reference, u_ffwd, substeps)
+        if controller.dof() != plant.dof() {
+            return Err(RolloutError::Dof {
+                plant: plant.dof(),
+                controller: controller.dof(),
+                reference: reference.dof(),
+                ffwd: u_ffwd.channels(),
+            });
+        }
+        if controller.actuators() != plant.actuators() {
+            return Err(RolloutError::Actuators {
+                plant: plant.actuators(),
+                controller: controller.actuators(),
+            });
+        }
+        Self::for_layout(Layout::of(plant), reference, u_ffwd, substeps)
     }
 
-    /// Prepares a rollout for a plant and controller of the given DOF.
-    pub fn for_dof(
-        plant_dof: usize,
-        controller_dof: usize,
+    /// Prepares a rollout for a plant and controller of the given layout.
+    pub fn for_layout(
+        layout: Layout,
         reference: Cow<'a, JointTrajectory>,
         u_ffwd: Cow<'a, Signal>,
         substeps: usize,
     ) -> Result<Self, RolloutError> {
-        let dof = plant_dof;
-        if controller_dof != dof || reference.dof() != dof || u_ffwd.channels() != dof {
+        let dof = layout.dof;
+        if reference.dof() != dof || u_ffwd.channels() != dof {
             return Err(RolloutError::Dof {
                 plant: dof,
-                controller: controller_dof,
+                controller: dof,
                 reference: reference.dof(),
                 ffwd: u_ffwd.channels(),
             });
@@ -112,11 +159,12 @@ impl<'a> RolloutRun<'a> {
             u_ffwd,
             substeps,
             tick: 0,
-            sensed: Sensed::new(dof),
+            sensed: Sensed::with_pressures(dof, layout.pressures),
             q_ref: vec![0.0; dof],
             qd_ref: vec![0.0; dof],
             ffwd: vec![0.0; dof],
-            command: vec![0.0; dof],
+            u_fb: vec![0.0; dof],
+            command: vec![0.0; layout.actuators],
             record: RolloutRecord {
                 q_ref: Signal::zeros(dof, n, period),
                 q: Signal::zeros(dof, n, period),
@@ -141,20 +189,33 @@ impl<'a> RolloutRun<'a> {
         &self.record
     }
 
+    /// The record so far, for a station to add its counters (homing).
+    pub fn record_mut(&mut self) -> &mut RolloutRecord {
+        &mut self.record
+    }
+
+    /// The number of DOF.
+    #[must_use]
+    pub fn dof(&self) -> usize {
+        self.q_ref.len()
+    }
+
     /// True when every tick has run.
     #[must_use]
     pub fn is_done(&self) -> bool {
         self.tick >= self.reference.ticks()
     }
 
-    /// One feedback tick: sense, command, step the plant. Returns false once done.
+    /// One feedback tick: sense, command, step the plant. Returns false once
+    /// done, and the plant's fault if it could not step (the tick then does
+    /// not count).
     pub fn tick<P: Plant, C: FeedbackController>(
         &mut self,
         plant: &mut P,
         controller: &mut C,
-    ) -> bool {
+    ) -> Result<bool, PlantFault> {
         if self.is_done() {
-            return false;
+            return Ok(false);
         }
         let (n, s) = (self.tick / self.substeps, self.tick % self.substeps);
         let dof = self.q_ref.len();
@@ -175,18 +236,19 @@ impl<'a> RolloutRun<'a> {
             &self.qd_ref,
             &self.sensed,
             &self.ffwd,
+            &mut self.u_fb,
             &mut self.command,
         );
-        plant.step(&self.command);
+        plant.step(&self.command)?;
         let w = 1.0 / self.substeps as f64;
         for j in 0..dof {
-            let fb = self.record.u_fb.at(j, n) + w * (self.command[j] - self.ffwd[j]);
+            let fb = self.record.u_fb.at(j, n) + w * self.u_fb[j];
             self.record.u_fb.set(j, n, fb);
         }
         self.record.stats.ticks += 1;
         self.record.stats.saturated_ticks += u64::from(saturated);
         self.tick += 1;
-        true
+        Ok(true)
     }
 
     /// The record (complete once [`RolloutRun::is_done`]).
@@ -194,6 +256,17 @@ impl<'a> RolloutRun<'a> {
     pub fn into_record(self) -> RolloutRecord {
         self.record
     }
+}
+
+/// Why a rollout did not complete.
+#[derive(Debug, Error, PartialEq)]
+pub enum ExecuteError {
+    /// It could not start.
+    #[error(transparent)]
+    Setup(#[from] RolloutError),
+    /// The plant failed part-way.
+    #[error("plant fault: {0}")]
+    Fault(#[from] PlantFault),
 }
 
 /// Runs a whole rollout as fast as the CPU allows. The plant must already be
@@ -204,7 +277,7 @@ pub fn execute<P: Plant, C: FeedbackController>(
     reference: &JointTrajectory,
     u_ffwd: &Signal,
     substeps: usize,
-) -> Result<RolloutRecord, RolloutError> {
+) -> Result<RolloutRecord, ExecuteError> {
     let mut run = RolloutRun::new(
         plant,
         controller,
@@ -212,6 +285,6 @@ pub fn execute<P: Plant, C: FeedbackController>(
         Cow::Borrowed(u_ffwd),
         substeps,
     )?;
-    while run.tick(plant, controller) {}
+    while run.tick(plant, controller)? {}
     Ok(run.into_record())
 }

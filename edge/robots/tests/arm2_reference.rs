@@ -10,8 +10,8 @@
 //! torques for 1 s.
 
 use nalgebra::{Matrix4, Vector4};
-use skillmem_edge::plant::arm2::{Arm2, Arm2Params};
-use skillmem_edge::simulate::{replay, TorqueSeries};
+use skillmem_robots::plant::arm2::{Arm2, Arm2Params};
+use skillmem_robots::simulate::{replay, TorqueSeries};
 
 struct Body {
     mass: f64,

@@ -10,20 +10,25 @@
 //! * A rollout starts in static equilibrium at q̃(0) with the PID preloaded
 //!   with the holding torques (the arm held its start pose before), then
 //!   runs the PID of [`crate::control::pid`] at 1 kHz plus the feed-forward
-//!   held per control period.
+//!   held per control period ([`station::Arm2Station`]).
+
+mod station;
+
+pub use station::{Arm2Setup, Arm2Station};
+
+use std::borrow::Cow;
 
 use serde::{Deserialize, Serialize};
-use skillmem_shared::dmp::DmpConfigError;
 use skillmem_shared::rollout::RolloutRecord;
 use skillmem_shared::signal::Signal;
-use skillmem_shared::task::{Task, TaskAxis, TaskError, TaskSpace};
-use thiserror::Error;
+use skillmem_shared::task::{Task, TaskAxis, TaskSpace};
 
 use super::shapes::{min_jerk, ShapeFamily};
+use super::{Robot, RobotError};
 use crate::control::pid::{Pid, PidGains};
-use crate::control::FeedbackController;
-use crate::plant::arm2::{forward, inverse, Arm2, Arm2Params, Elbow, IkError};
-use crate::rollout::{execute, RolloutError};
+use crate::plant::arm2::{forward, inverse, Arm2Params, Elbow, IkError};
+use crate::rollout::{Layout, RolloutRun};
+use crate::station::play;
 use crate::trajectory::JointTrajectory;
 
 /// Rollout timing of the arm2 task.
@@ -49,23 +54,6 @@ impl Default for Arm2Timing {
             substeps: 20,
         }
     }
-}
-
-/// Why an arm2 rollout could not be run.
-#[derive(Debug, Error)]
-pub enum Arm2Error {
-    /// τ outside the task space.
-    #[error(transparent)]
-    Task(#[from] TaskError),
-    /// The curve leaves the workspace.
-    #[error(transparent)]
-    Ik(#[from] IkError),
-    /// Reference and feed-forward do not fit together.
-    #[error(transparent)]
-    Rollout(#[from] RolloutError),
-    /// θ cannot be decoded at this control period.
-    #[error(transparent)]
-    Dmp(#[from] DmpConfigError),
 }
 
 /// The compliant 2-DOF arm with its controller and task family.
@@ -136,7 +124,7 @@ impl Arm2Robot {
     }
 
     /// The joint reference of shape `s` at the feedback rate.
-    pub fn reference(&self, shape: f64) -> Result<JointTrajectory, IkError> {
+    pub fn reference_of_shape(&self, shape: f64) -> Result<JointTrajectory, IkError> {
         let ticks = self.control_samples() * self.timing.substeps;
         let h = self.params.step_s;
         let l = self.link_lengths();
@@ -159,33 +147,27 @@ impl Arm2Robot {
     }
 
     /// Runs task τ with the feed-forward `u_ffwd` (N·m, control rate).
-    pub fn execute(&self, task: &Task, u_ffwd: &Signal) -> Result<RolloutRecord, Arm2Error> {
+    pub fn execute(&self, task: &Task, u_ffwd: &Signal) -> Result<RolloutRecord, RobotError> {
         Self::task_space().validate(task)?;
-        let reference = self.reference(task.0[0])?;
+        let reference = self.reference_of_shape(task.0[0]).map_err(ik)?;
         self.execute_reference(&reference, task.0[1], u_ffwd)
     }
 
-    /// Runs a prepared reference at load `load_kg` with the feed-forward `u_ffwd`.
+    /// Runs a prepared reference at load `load_kg` with the feed-forward
+    /// `u_ffwd` on a new station.
     pub fn execute_reference(
         &self,
         reference: &JointTrajectory,
         load_kg: f64,
         u_ffwd: &Signal,
-    ) -> Result<RolloutRecord, Arm2Error> {
-        let mut plant = Arm2::new(Arm2Params {
-            load_kg,
-            ..self.params
-        });
-        let hold = plant.rest_at([reference.q.at(0, 0), reference.q.at(1, 0)]);
-        let mut pid = Pid::new(self.gains.to_vec(), self.params.step_s);
-        pid.reset(&hold);
-        Ok(execute(
-            &mut plant,
-            &mut pid,
-            reference,
-            u_ffwd,
+    ) -> Result<RolloutRecord, RobotError> {
+        let run = RolloutRun::for_layout(
+            Robot::layout(self),
+            Cow::Borrowed(reference),
+            Cow::Borrowed(u_ffwd),
             self.timing.substeps,
-        )?)
+        )?;
+        Ok(play(&mut self.station(), &Arm2Setup { load_kg }, run)?)
     }
 
     /// A zero feed-forward signal of the right shape.
@@ -207,6 +189,62 @@ impl Arm2Robot {
             })
             .sum();
         (sum / n.max(1) as f64).sqrt()
+    }
+}
+
+fn ik(e: IkError) -> RobotError {
+    RobotError::Reference(e.to_string())
+}
+
+impl Robot for Arm2Robot {
+    type Setup = Arm2Setup;
+    type Station = Arm2Station;
+
+    fn describe(&self) -> String {
+        "arm2 (simulated)".into()
+    }
+
+    fn task_space(&self) -> TaskSpace {
+        Self::task_space()
+    }
+
+    fn layout(&self) -> Layout {
+        Layout {
+            dof: 2,
+            actuators: 2,
+            pressures: 0,
+        }
+    }
+
+    fn control_period_s(&self) -> f64 {
+        Arm2Robot::control_period_s(self)
+    }
+
+    fn substeps(&self) -> usize {
+        self.timing.substeps
+    }
+
+    fn control_samples(&self, _task: &Task) -> usize {
+        Arm2Robot::control_samples(self)
+    }
+
+    fn reference_key(&self, task: &Task) -> Vec<u64> {
+        vec![task.0[0].to_bits()]
+    }
+
+    fn reference(&self, task: &Task) -> Result<JointTrajectory, RobotError> {
+        self.reference_of_shape(task.0[0]).map_err(ik)
+    }
+
+    fn setup(&self, task: &Task) -> Arm2Setup {
+        Arm2Setup { load_kg: task.0[1] }
+    }
+
+    fn station(&self) -> Arm2Station {
+        Arm2Station::new(
+            self.params,
+            Pid::new(self.gains.to_vec(), self.params.step_s),
+        )
     }
 }
 

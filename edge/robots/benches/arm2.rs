@@ -1,9 +1,9 @@
 //! arm2 benchmarks: one RK4 physics step (1 ms) and one whole 4 s rollout with PID.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use skillmem_edge::plant::arm2::{Arm2, Arm2Params};
-use skillmem_edge::robot::arm2::Arm2Robot;
-use skillmem_edge::robot::shapes::ShapeFamily;
+use skillmem_robots::plant::arm2::{Arm2, Arm2Params};
+use skillmem_robots::robot::arm2::Arm2Robot;
+use skillmem_robots::robot::shapes::ShapeFamily;
 use std::hint::black_box;
 
 fn arm2(c: &mut Criterion) {
@@ -14,7 +14,7 @@ fn arm2(c: &mut Criterion) {
     });
     let robot = Arm2Robot::default();
     let reference = robot
-        .reference(ShapeFamily::shape_of_index(50))
+        .reference_of_shape(ShapeFamily::shape_of_index(50))
         .expect("reachable shape");
     let zero = robot.zero_ffwd();
     c.bench_function("arm2_rollout_4s_pid", |b| {

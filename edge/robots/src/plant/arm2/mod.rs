@@ -18,7 +18,7 @@ pub use dynamics::Coefficients;
 pub use kinematics::{forward, inverse, Elbow, IkError};
 pub use params::{Arm2Dof, Arm2Params};
 
-use super::{Plant, Sensed};
+use super::{Plant, PlantFault, Sensed};
 
 /// The simulated compliant 2-DOF arm.
 #[derive(Clone, Debug)]
@@ -130,12 +130,17 @@ impl Plant for Arm2 {
         2
     }
 
+    fn actuators(&self) -> usize {
+        2
+    }
+
     fn period_s(&self) -> f64 {
         self.params.step_s
     }
 
-    fn step(&mut self, command: &[f64]) {
+    fn step(&mut self, command: &[f64]) -> Result<(), PlantFault> {
         self.rk4_step([command[0], command[1]]);
+        Ok(())
     }
 
     fn sense(&self, out: &mut Sensed) {
@@ -240,11 +245,18 @@ mod tests {
         let mut pid = Pid::new(PidGains::arm2_default().to_vec(), 0.001);
         pid.reset(&[0.0, 0.0]);
         let mut sensed = Sensed::new(2);
-        let mut u = [0.0; 2];
+        let (mut u, mut u_fb) = ([0.0; 2], [0.0; 2]);
         for _ in 0..30_000 {
             arm.sense(&mut sensed);
-            pid.command(&target, &[0.0, 0.0], &sensed, &[0.0, 0.0], &mut u);
-            arm.step(&u);
+            pid.command(
+                &target,
+                &[0.0, 0.0],
+                &sensed,
+                &[0.0, 0.0],
+                &mut u_fb,
+                &mut u,
+            );
+            arm.step(&u).expect("a simulated arm does not fail");
         }
         let (q_eq, tau_eq) = arm.coefficients().equilibrium(target);
         for (a, b) in arm.positions().iter().zip(&q_eq) {

@@ -1,0 +1,103 @@
+//! The plants an edge can drive, by the name its configuration uses.
+//!
+//! `plant = "arm2"` in an edge's TOML, `--plant arm2` on a command line. One
+//! enum for the edge's configuration, its command lines and the learner's
+//! experiments; an unknown name is an error that lists the known ones.
+
+use std::fmt;
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
+use crate::robot::arm2::Arm2Robot;
+use crate::robot::Robot;
+
+/// Code generic over the robot, called with the robot model of a
+/// [`PlantKind`] ([`PlantKind::visit`]): how a process that is generic over
+/// [`Robot`] starts from a name in its configuration.
+pub trait RobotVisitor {
+    /// What the visit returns.
+    type Output;
+    /// Called with the robot model.
+    fn visit<R: Robot>(self, robot: R) -> Self::Output;
+}
+
+/// A plant an edge can drive.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlantKind {
+    /// The simulated compliant 2-DOF arm (DESIGN.md §4).
+    Arm2,
+}
+
+impl PlantKind {
+    /// Every kind, in the order help texts list them.
+    pub const ALL: [PlantKind; 1] = [PlantKind::Arm2];
+
+    /// The name used in configurations and on command lines.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Arm2 => "arm2",
+        }
+    }
+
+    /// Calls `visitor` with this plant's robot model (default parameters).
+    pub fn visit<V: RobotVisitor>(self, visitor: V) -> V::Output {
+        match self {
+            Self::Arm2 => visitor.visit(Arm2Robot::default()),
+        }
+    }
+
+    /// The skill this plant serves by default.
+    #[must_use]
+    pub fn default_skill(self) -> &'static str {
+        match self {
+            Self::Arm2 => "arm2",
+        }
+    }
+}
+
+impl fmt::Display for PlantKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// An unknown plant name.
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+#[error("unknown plant {0:?} (known: {known})", known = known())]
+pub struct UnknownPlant(pub String);
+
+fn known() -> String {
+    PlantKind::ALL
+        .iter()
+        .map(|k| k.name())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+impl FromStr for PlantKind {
+    type Err = UnknownPlant;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        PlantKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| UnknownPlant(s.to_string()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_unknown_ones_are_listed() {
+        for k in PlantKind::ALL {
+            assert_eq!(k.name().parse::<PlantKind>(), Ok(k));
+        }
+        let e = "arm3".parse::<PlantKind>().expect_err("unknown");
+        assert!(e.to_string().contains("arm2"), "{e}");
+    }
+}

@@ -1,0 +1,349 @@
+//! The bootstrapping experiment of the paper's Fig. 7 (arm2) and Fig. 9
+//! (Affetto), for any skill ([`Figure`]: a name, a title and a
+//! [`SkillDef`]).
+//!
+//! Per repetition r (seed `s_r = splitmix64(seed + r)`, which seeds both the
+//! hidden weights of the memory and the order of the training tasks):
+//!
+//! 1. the skill's fixed **test set** is run with θ = PS(τ) and no ILC:
+//!    `test_mse` is the mean over the set of the joint-space MSE (mean over
+//!    the joints and the control samples, in the skill's unit);
+//!    `zero_ffwd_mse` is the same with zero feed-forward;
+//! 2. for n = 1..M a random **training task** (the skill's sampler) is
+//!    learnt: θ₀ = PS(τ), ILC until the stop rule, consolidate (τ, θ*);
+//!    `rollouts` is the number the ILC needed (the first with PS(τ)
+//!    included), then the test set is run again.
+//!
+//! Outputs in the `--out` directory, for a figure named `F`:
+//! * `F.csv` — `rep,n,test_mse,zero_ffwd_mse,rollouts`, one row per
+//!   repetition and n = 0..M (`rollouts` empty for n = 0);
+//! * `F_tasks.csv` — per training task: τ (one column per task axis),
+//!   rollouts, first and best MSE, stop reason, delay used and its source;
+//! * `F.md` — the means per n and the figures of the acceptance checks.
+//!
+//! Repetitions run in parallel threads; the results do not depend on how many.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::Context;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use skillmem_shared::dmp::Theta;
+use skillmem_shared::task::Task;
+
+pub use super::local::RunnerFactory;
+use crate::skill::{Skill, TaskReport};
+use crate::skills::SkillDef;
+
+/// A figure of this protocol: what it is called and which skill it learns.
+#[derive(Clone, Copy, Debug)]
+pub struct Figure {
+    /// File stem of its outputs, e.g. `"fig7"`.
+    pub name: &'static str,
+    /// Title of its summary.
+    pub title: &'static str,
+    /// The skill.
+    pub skill: &'static SkillDef,
+}
+
+/// Parameters of the experiment.
+#[derive(Clone, Copy, Debug)]
+pub struct BootstrapConfig {
+    /// Repetitions.
+    pub reps: usize,
+    /// Training samples per repetition.
+    pub samples: usize,
+    /// Master seed.
+    pub seed: u64,
+    /// Overrides the skill's absolute MSE tolerance (rad²) when set.
+    pub tolerance_mse: Option<f64>,
+}
+
+/// One repetition's results.
+#[derive(Clone, Debug)]
+pub struct RepResult {
+    /// Repetition index.
+    pub rep: usize,
+    /// Its seed.
+    pub seed: u64,
+    /// `test_mse[n]` after n consolidated samples, n = 0..=M.
+    pub test_mse: Vec<f64>,
+    /// The training tasks, n = 1..=M.
+    pub tasks: Vec<TaskReport>,
+}
+
+/// The whole experiment's results.
+#[derive(Clone, Debug)]
+pub struct BootstrapResult {
+    /// The figure.
+    pub figure: Figure,
+    /// Mean test MSE with zero feed-forward.
+    pub zero_ffwd_mse: f64,
+    /// Per repetition.
+    pub reps: Vec<RepResult>,
+}
+
+/// SplitMix64: derives well-spread repetition seeds from one master seed.
+#[must_use]
+pub fn splitmix64(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+fn mean(x: &[f64]) -> f64 {
+    x.iter().sum::<f64>() / x.len().max(1) as f64
+}
+
+/// The in-process runner factory (`--edges 0`) of the figure's skill.
+#[must_use]
+pub fn in_process(figure: &Figure) -> Box<RunnerFactory<'static>> {
+    super::local::factory(figure.skill.plant, (figure.skill.spec)(0).dmp)
+}
+
+/// Runs one repetition with a runner from `runners`.
+pub fn run_rep(
+    figure: &Figure,
+    rep: usize,
+    config: &BootstrapConfig,
+    test: &[Task],
+    runners: &RunnerFactory<'_>,
+) -> anyhow::Result<RepResult> {
+    let seed = splitmix64(config.seed.wrapping_add(rep as u64));
+    let mut spec = (figure.skill.spec)(seed);
+    if let Some(t) = config.tolerance_mse {
+        spec.ilc.stop.tolerance_mse = t;
+    }
+    let mut runner = runners();
+    let mut skill = Skill::new(spec)?;
+    let mut order = ChaCha8Rng::seed_from_u64(seed ^ 0x5EED_7A5C);
+    let mut test_mse = vec![mean(&skill.evaluate(runner.as_mut(), test)?)];
+    let mut tasks = Vec::with_capacity(config.samples);
+    for n in 1..=config.samples {
+        let task = (figure.skill.sample)(&mut order);
+        let report = skill
+            .train(runner.as_mut(), &task)
+            .with_context(|| format!("rep {rep}, training task {n}"))?;
+        tasks.push(report);
+        test_mse.push(mean(&skill.evaluate(runner.as_mut(), test)?));
+    }
+    Ok(RepResult {
+        rep,
+        seed,
+        test_mse,
+        tasks,
+    })
+}
+
+/// Mean zero-feed-forward MSE over the test set.
+pub fn zero_ffwd_mse(
+    figure: &Figure,
+    test: &[Task],
+    runners: &RunnerFactory<'_>,
+) -> anyhow::Result<f64> {
+    let spec = (figure.skill.spec)(0);
+    let mut runner = runners();
+    let zero = Theta::zeros(spec.dof, spec.dmp.params_per_dof());
+    let mse: Result<Vec<f64>, _> = test
+        .iter()
+        .map(|t| runner.rollout(t, &zero).map(|r| r.mse()))
+        .collect();
+    Ok(mean(&mse?))
+}
+
+/// Runs every repetition in process, `threads` at a time; `progress` is called as each ends.
+pub fn run(
+    figure: &Figure,
+    config: &BootstrapConfig,
+    threads: usize,
+    progress: &(dyn Fn(&RepResult) + Sync),
+) -> anyhow::Result<BootstrapResult> {
+    run_with(
+        figure,
+        config,
+        threads,
+        in_process(figure).as_ref(),
+        progress,
+    )
+}
+
+/// Runs every repetition with runners from `runners`, `threads` at a time.
+pub fn run_with(
+    figure: &Figure,
+    config: &BootstrapConfig,
+    threads: usize,
+    runners: &RunnerFactory<'_>,
+    progress: &(dyn Fn(&RepResult) + Sync),
+) -> anyhow::Result<BootstrapResult> {
+    let test = (figure.skill.test_set)();
+    let zero = zero_ffwd_mse(figure, &test, runners)?;
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|s| {
+        for _ in 0..threads.max(1) {
+            s.spawn(|| loop {
+                let rep = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                if rep >= config.reps {
+                    break;
+                }
+                let result = run_rep(figure, rep, config, &test, runners);
+                if let Ok(r) = &result {
+                    progress(r);
+                }
+                results
+                    .lock()
+                    .unwrap_or_else(std::sync::PoisonError::into_inner)
+                    .push(result);
+            });
+        }
+    });
+    let mut reps = results
+        .into_inner()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+        .into_iter()
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    reps.sort_by_key(|r| r.rep);
+    Ok(BootstrapResult {
+        figure: *figure,
+        zero_ffwd_mse: zero,
+        reps,
+    })
+}
+
+/// Means over repetitions per n: (test_mse, rollouts).
+#[must_use]
+pub fn means(result: &BootstrapResult) -> Vec<(f64, Option<f64>)> {
+    let m = result.reps.first().map_or(0, |r| r.test_mse.len());
+    (0..m)
+        .map(|n| {
+            let t = mean(
+                &result
+                    .reps
+                    .iter()
+                    .map(|r| r.test_mse[n])
+                    .collect::<Vec<_>>(),
+            );
+            let rollouts = (n > 0).then(|| {
+                mean(
+                    &result
+                        .reps
+                        .iter()
+                        .map(|r| r.tasks[n - 1].rollouts as f64)
+                        .collect::<Vec<_>>(),
+                )
+            });
+            (t, rollouts)
+        })
+        .collect()
+}
+
+/// Mean rollouts over training tasks `from..=to` (1-based) and repetitions.
+#[must_use]
+pub fn mean_rollouts(result: &BootstrapResult, from: usize, to: usize) -> f64 {
+    let v: Vec<f64> = result
+        .reps
+        .iter()
+        .flat_map(|r| r.tasks.iter().skip(from - 1).take(to + 1 - from))
+        .map(|t| t.rollouts as f64)
+        .collect();
+    mean(&v)
+}
+
+/// Writes `F.csv`, `F_tasks.csv` and `F.md` into `dir` (F: the figure's name).
+pub fn write(result: &BootstrapResult, dir: &Path) -> anyhow::Result<String> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let name = result.figure.name;
+    let mut csv = String::from("rep,n,test_mse,zero_ffwd_mse,rollouts\n");
+    let axes = (result.figure.skill.spec)(0)
+        .space
+        .axes()
+        .iter()
+        .map(|a| a.name.clone())
+        .collect::<Vec<_>>()
+        .join(",");
+    let mut tasks = format!("rep,n,{axes},rollouts,first_mse,best_mse,stop,delay_s,delay_source\n");
+    for r in &result.reps {
+        for (n, t) in r.test_mse.iter().enumerate() {
+            let rollouts = if n == 0 {
+                String::new()
+            } else {
+                r.tasks[n - 1].rollouts.to_string()
+            };
+            writeln!(
+                csv,
+                "{},{n},{t:e},{:e},{rollouts}",
+                r.rep, result.zero_ffwd_mse
+            )?;
+        }
+        for (i, t) in r.tasks.iter().enumerate() {
+            let tau = t
+                .task
+                .0
+                .iter()
+                .map(f64::to_string)
+                .collect::<Vec<_>>()
+                .join(",");
+            writeln!(
+                tasks,
+                "{},{},{tau},{},{:e},{:e},{:?},{},{:?}",
+                r.rep,
+                i + 1,
+                t.rollouts,
+                t.first_mse,
+                t.best_mse,
+                t.reason,
+                t.delay.seconds,
+                t.delay.source
+            )?;
+        }
+    }
+    let file = |suffix: &str| dir.join(format!("{name}{suffix}"));
+    std::fs::write(file(".csv"), csv).with_context(|| format!("cannot write {name}.csv"))?;
+    std::fs::write(file("_tasks.csv"), tasks)
+        .with_context(|| format!("cannot write {name}_tasks.csv"))?;
+    let summary = summary(result);
+    std::fs::write(file(".md"), &summary).with_context(|| format!("cannot write {name}.md"))?;
+    Ok(summary)
+}
+
+/// The markdown summary: means per n and the acceptance figures.
+#[must_use]
+pub fn summary(result: &BootstrapResult) -> String {
+    let mut s = String::new();
+    let z = result.zero_ffwd_mse;
+    let skill = result.figure.skill;
+    let unit = skill.mse_unit;
+    let _ = writeln!(
+        s,
+        "# {} ({} repetitions)\n",
+        result.figure.title,
+        result.reps.len()
+    );
+    let _ = writeln!(s, "Test set: {}.\n", skill.test_set_text);
+    let _ = writeln!(s, "Zero feed-forward test MSE: {z:.4e} {unit}\n");
+    let _ = writeln!(
+        s,
+        "| n | mean test_mse ({unit}) | / zero ffwd | mean rollouts |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|");
+    let m = means(result);
+    for (n, (t, r)) in m.iter().enumerate() {
+        let r = r.map_or(String::from("–"), |r| format!("{r:.1}"));
+        let _ = writeln!(s, "| {n} | {t:.4e} | {:.4} | {r} |", t / z);
+    }
+    let samples = m.len().saturating_sub(1);
+    if samples >= 15 {
+        let early = mean_rollouts(result, 1, 3);
+        let late = mean_rollouts(result, 11, 15);
+        let _ = writeln!(s, "\nn = 0: test_mse / zero = {:.6}", m[0].0 / z);
+        let _ = writeln!(s, "n = 10: test_mse / zero = {:.4}", m[10].0 / z);
+        let _ = writeln!(
+            s,
+            "mean rollouts n = 1..3: {early:.2}; n = 11..15: {late:.2}; ratio {:.3}",
+            late / early
+        );
+    }
+    s
+}

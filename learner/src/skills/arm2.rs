@@ -1,0 +1,92 @@
+//! The arm2 skill: its learner settings, training tasks and test set.
+//!
+//! Settings (DESIGN.md §3, tuned on this model — see `ARCHITECTURE.md`):
+//! DMP K = 20, `k_s = 400` (√k_s·Δ = 0.4; halves the converged error of
+//! `k_s = 100`, whose decode low-passes what 20 basis functions can carry);
+//! ILC `k_P = [40, 20]` N·m/rad (0.5 × the feedback `k_P`) and `k_D = 0`: with
+//! the input → output delay as the shift, the derivative term's extra lead
+//! (≈ k_D/k_P steps) overshoots it and cost up to 20× on the heavy
+//! figure-eight; Gaussian window 15 control steps (300 ms), delay search up
+//! to 0.5 s; stop at an absolute MSE tolerance ([`ARM2_TOLERANCE_RAD2`]),
+//! after 3 rollouts without 1 % progress, or at 50; skill memory H = 50,
+//! λ = 1e-3, μ = 1.
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use skillmem_robots::kind::PlantKind;
+use skillmem_robots::robot::arm2::Arm2Robot;
+use skillmem_robots::robot::shapes::ShapeFamily;
+use skillmem_shared::dmp::DmpConfig;
+use skillmem_shared::task::Task;
+
+use super::SkillDef;
+use crate::ilc::IlcGains;
+use crate::optimize::IlcConfig;
+use crate::skill::SkillSpec;
+use crate::skill_memory::MemoryConfig;
+use crate::stop::StopRule;
+
+/// Absolute MSE tolerance of the arm2 skill, rad².
+pub const ARM2_TOLERANCE_RAD2: f64 = 1e-5;
+
+/// The arm2 skill's learner settings, with the memory seeded by `seed`.
+#[must_use]
+pub fn arm2_spec(seed: u64) -> SkillSpec {
+    let kp = vec![40.0, 20.0];
+    let kd = vec![0.0, 0.0];
+    SkillSpec {
+        name: "arm2".into(),
+        dof: 2,
+        space: Arm2Robot::task_space(),
+        dmp: DmpConfig {
+            k_s: 400.0,
+            ..DmpConfig::default()
+        },
+        ilc: IlcConfig {
+            gains: IlcGains { kp, kd },
+            window: 15,
+            max_delay_s: 0.5,
+            stop: StopRule {
+                tolerance_mse: ARM2_TOLERANCE_RAD2,
+                min_gain: 0.01,
+                patience: 3,
+                max_rollouts: 50,
+            },
+        },
+        memory: MemoryConfig {
+            seed,
+            ..MemoryConfig::default()
+        },
+    }
+}
+
+/// A random training task: shape #i with i uniform in 1..=100, load uniform
+/// in [0, 2] kg (drawn in that order).
+pub fn sample(rng: &mut ChaCha8Rng) -> Task {
+    let index = rng.random_range(1..=100usize);
+    let load = rng.random_range(0.0..=2.0);
+    Task(vec![ShapeFamily::shape_of_index(index), load])
+}
+
+/// The fixed test set: shapes #1, #25, #50, #75, #100 × loads 0, 1, 2 kg.
+#[must_use]
+pub fn test_set() -> Vec<Task> {
+    let mut tasks = Vec::new();
+    for index in [1, 25, 50, 75, 100] {
+        for load in [0.0, 1.0, 2.0] {
+            tasks.push(Task(vec![ShapeFamily::shape_of_index(index), load]));
+        }
+    }
+    tasks
+}
+
+/// The arm2 skill.
+pub const ARM2: SkillDef = SkillDef {
+    name: "arm2",
+    plant: PlantKind::Arm2,
+    spec: arm2_spec,
+    sample,
+    test_set,
+    mse_unit: "rad²",
+    test_set_text: "shapes #1, #25, #50, #75, #100 × loads 0, 1, 2 kg (15 tasks)",
+};
