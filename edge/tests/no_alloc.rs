@@ -11,6 +11,7 @@ use std::cell::Cell;
 use skillmem_edge::link::{link, Job, JobTag};
 use skillmem_edge::rt::control_loop::{ControlLoop, Step};
 use skillmem_robots::job::JobBuilder;
+use skillmem_robots::robot::affetto::AffettoRobot;
 use skillmem_robots::robot::arm2::Arm2Robot;
 use skillmem_robots::robot::Robot;
 use skillmem_shared::dmp::{DmpConfig, Theta};
@@ -85,5 +86,16 @@ fn a_whole_arm2_rollout_through_the_control_loop_allocates_nothing() {
     let (ticks, allocations, recorded) = one_rollout(Arm2Robot::default(), &Task(vec![0.3, 1.0]));
     assert_eq!(ticks, 4000);
     assert_eq!(recorded, 4000);
+    assert_eq!(allocations, 0, "{allocations} allocations in {ticks} ticks");
+}
+
+#[test]
+fn a_whole_affetto_rollout_with_homing_allocates_nothing() {
+    let robot = AffettoRobot::default();
+    let samples = robot.samples_for(3.0) as u64;
+    let (ticks, allocations, recorded) = one_rollout(robot, &Task(vec![0.4, 3.0]));
+    // Homing (2.5 s at 30 Hz) and the rollout's own ticks.
+    assert_eq!(ticks, 75 + samples);
+    assert_eq!(recorded, samples);
     assert_eq!(allocations, 0, "{allocations} allocations in {ticks} ticks");
 }

@@ -100,6 +100,54 @@ pub fn io_delay(a: &RolloutRecord, b: &RolloutRecord, max_shift: usize) -> Optio
     best.map(|(_, d)| d)
 }
 
+/// The probe's delay (control steps): the lag at which the response change
+/// `Δq = q_b − q_a` to a feed-forward bump `Δu = u_b − u_a` on every joint
+/// correlates best with the bump:
+///
+/// ```text
+/// d̂ = argmax_{d ∈ [0, d_max]} Σ_j Σ_t Δu_j(t) Δq_j(t + d)
+/// ```
+///
+/// It measures the loop's lag for a bump one basis function wide (≈ 0.3 s
+/// on the probe task), which is the kind of signal an ILC update carries;
+/// it is longer than the peak of the response to a short pulse (see
+/// `ARCHITECTURE.md`). `None` when nothing changed or no lag correlates
+/// positively.
+#[must_use]
+pub fn pulse_delay(a: &RolloutRecord, b: &RolloutRecord, max_shift: usize) -> Option<usize> {
+    let (dof, n) = (a.q.channels(), a.q.len());
+    if n == 0 || b.q.len() != n || b.q.channels() != dof {
+        return None;
+    }
+    let mut best: Option<(f64, usize)> = None;
+    for d in 0..=max_shift.min(n - 1) {
+        let mut cross = 0.0;
+        for j in 0..dof {
+            for t in 0..n - d {
+                let du = b.u_ffwd.at(j, t) - a.u_ffwd.at(j, t);
+                cross += du * (b.q.at(j, t + d) - a.q.at(j, t + d));
+            }
+        }
+        if cross > 0.0 && best.is_none_or(|(c, _)| cross > c) {
+            best = Some((cross, d));
+        }
+    }
+    best.map(|(_, d)| d)
+}
+
+/// Which input → output estimator a skill uses within a task.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DelayMethod {
+    /// [`io_delay`] between each task's first two rollouts (arm2).
+    #[default]
+    CrossCorrelation,
+    /// A probe per skill ([`crate::skill::Skill::probe_delay`]): the median
+    /// [`pulse_delay`] of a few feed-forward bumps on a probe task, measured
+    /// once, before the first task, and used for every task (Affetto).
+    Probe,
+}
+
 /// How a delay estimate was obtained.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum DelaySource {
@@ -109,6 +157,10 @@ pub enum DelaySource {
     SkillPrior,
     /// [`estimate_delay`] on the first rollout (no measurement existed yet).
     TrackingLag,
+    /// Fixed by the skill's configuration.
+    Configured,
+    /// The skill's pulse probe ([`pulse_delay`], median of its repeats).
+    Probe,
 }
 
 /// A delay in control steps, with its period and its provenance.
@@ -140,12 +192,16 @@ impl DelayEstimate {
 pub struct DelayHistory {
     steps: Vec<usize>,
     period_s: f64,
+    /// True once a probe's delay was recorded (the prior then reports it as such).
+    #[serde(default)]
+    probed: bool,
 }
 
 impl DelayHistory {
     /// Records a task's delay (only input → output measurements count).
     pub fn record(&mut self, d: DelayEstimate) {
-        if d.source == DelaySource::InputOutput {
+        if matches!(d.source, DelaySource::InputOutput | DelaySource::Probe) {
+            self.probed |= d.source == DelaySource::Probe;
             self.steps.push(d.steps);
             if d.steps > 0 {
                 self.period_s = d.seconds / d.steps as f64;
@@ -161,11 +217,12 @@ impl DelayHistory {
         }
         let mut v = self.steps.clone();
         v.sort_unstable();
-        Some(DelayEstimate::new(
-            v[v.len() / 2],
-            self.period_s,
-            DelaySource::SkillPrior,
-        ))
+        let source = if self.probed {
+            DelaySource::Probe
+        } else {
+            DelaySource::SkillPrior
+        };
+        Some(DelayEstimate::new(v[v.len() / 2], self.period_s, source))
     }
 }
 

@@ -25,6 +25,7 @@ use skillmem_learner::config::{LearnerConfig, SessionConfig};
 use skillmem_learner::demo::{self, DemoConfig};
 use skillmem_learner::experiment::bootstrap::{self, Figure, RunnerFactory};
 use skillmem_learner::experiment::fig7::FIG7;
+use skillmem_learner::experiment::fig9::FIG9;
 use skillmem_learner::service::edges::{EdgeLink, EdgePool, PooledRunner};
 use skillmem_learner::service::learner::LearnerService;
 use skillmem_learner::service::session::train;
@@ -181,7 +182,7 @@ impl ServiceArgs {
 /// The flags of a bootstrapping experiment (fig7).
 #[derive(clap::Args, Clone)]
 struct BootstrapArgs {
-    /// Plant model (arm2).
+    /// Plant model (fig7: arm2; fig9: affetto).
     #[arg(long)]
     plant: Option<PlantKind>,
     /// Repetitions (each with its own seed for task order and hidden weights).
@@ -221,6 +222,12 @@ enum Experiment {
     /// Writes DIR/fig7.csv (rep,n,test_mse,zero_ffwd_mse,rollouts),
     /// DIR/fig7_tasks.csv and DIR/fig7.md.
     Fig7(BootstrapArgs),
+    /// Fig. 9: the same protocol on the simulated Affetto arm (6 joints,
+    /// PIDF, τ = shape × duration; MSE in %² of the joint ranges).
+    ///
+    /// Writes DIR/fig9.csv (rep,n,test_mse,zero_ffwd_mse,rollouts),
+    /// DIR/fig9_tasks.csv (with the delay used per task) and DIR/fig9.md.
+    Fig9(BootstrapArgs),
 }
 
 fn init_log() {
@@ -423,6 +430,7 @@ fn main() -> anyhow::Result<()> {
             Ok(())
         }
         Command::Experiment(Experiment::Fig7(args)) => run_bootstrap(&FIG7, args),
+        Command::Experiment(Experiment::Fig9(args)) => run_bootstrap(&FIG9, args),
     }
 }
 
@@ -479,7 +487,8 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         let program = match edge_bin {
             Some(p) => EdgeProgram::skillmem_edge(p),
             None => EdgeProgram::this_executable()?,
-        };
+        }
+        .with_plant(skill.plant);
         let procs = EdgeProcesses::spawn(&program, "edge-", edges, port + 1, port, "max")?;
         let live = link.wait_for_edges(edges, Duration::from_secs(60));
         anyhow::ensure!(

@@ -22,7 +22,7 @@ use skillmem_shared::rollout::RolloutRecord;
 use skillmem_shared::task::Task;
 use thiserror::Error;
 
-use crate::delay::{estimate_delay, io_delay, DelayEstimate, DelaySource};
+use crate::delay::{estimate_delay, DelayEstimate, DelayMethod, DelaySource};
 use crate::ilc::{IlcGains, IlcStep};
 use crate::runner::{RolloutRunner, RunnerError};
 use crate::stop::{StopReason, StopRule, StopTracker};
@@ -37,6 +37,12 @@ pub struct IlcConfig {
     pub window: usize,
     /// Largest delay the estimators consider, s.
     pub max_delay_s: f64,
+    /// A fixed delay, s: no estimation at all when set.
+    #[serde(default)]
+    pub fixed_delay_s: Option<f64>,
+    /// The input → output estimator used between a task's first two rollouts.
+    #[serde(default)]
+    pub delay_method: DelayMethod,
     /// Stop rule.
     pub stop: StopRule,
 }
@@ -101,7 +107,17 @@ pub fn optimize<R: RolloutRunner + ?Sized>(
     // The rollout's length and period select the DMP map (built on first use).
     let map = maps.get(first.q.len(), period)?;
     let max_shift = (config.max_delay_s / period.max(f64::MIN_POSITIVE)).round() as usize;
-    let mut delay = prior.unwrap_or_else(|| {
+    let fixed = config
+        .fixed_delay_s
+        .map(|s| {
+            DelayEstimate::new(
+                (s / period.max(f64::MIN_POSITIVE)).round() as usize,
+                period,
+                DelaySource::Configured,
+            )
+        })
+        .or(prior.filter(|_| config.delay_method == DelayMethod::Probe));
+    let mut delay = fixed.or(prior).unwrap_or_else(|| {
         DelayEstimate::new(
             estimate_delay(&first.q_ref, &first.q, max_shift),
             period,
@@ -121,8 +137,8 @@ pub fn optimize<R: RolloutRunner + ?Sized>(
         let from = latest.as_ref().unwrap_or(&best.1);
         let theta = step.update(from, delay.steps, &config.gains, scale, map);
         let record = runner.rollout(task, &theta)?;
-        if mse.len() == 1 {
-            if let Some(d) = io_delay(from, &record, max_shift) {
+        if mse.len() == 1 && fixed.is_none() {
+            if let Some(d) = crate::delay::io_delay(from, &record, max_shift) {
                 delay = DelayEstimate::new(d, period, DelaySource::InputOutput);
             }
         }

@@ -12,7 +12,7 @@ use skillmem_shared::dmp::{DmpConfig, MapCache, Theta};
 use skillmem_shared::task::{Task, TaskSpace};
 use thiserror::Error;
 
-use crate::delay::{DelayEstimate, DelayHistory};
+use crate::delay::{pulse_delay, DelayEstimate, DelayHistory, DelayMethod, DelaySource};
 use crate::optimize::{optimize, IlcConfig, IlcError, IlcOutcome};
 use crate::runner::{RolloutRunner, RunnerError};
 use crate::skill_memory::{MemoryConfig, MemoryError, SkillMemory};
@@ -34,7 +34,17 @@ pub struct SkillSpec {
     pub ilc: IlcConfig,
     /// Skill memory settings.
     pub memory: MemoryConfig,
+    /// The task a delay probe runs on ([`DelayMethod::Probe`]): short, so
+    /// that a bump of one basis function is narrow.
+    #[serde(default)]
+    pub probe_task: Option<Task>,
 }
+
+/// Feed-forward bumps of a delay probe.
+const PROBE_REPEATS: usize = 3;
+/// Height of a probe bump in the feed-forward's units (arm2 N·m, Affetto kPa),
+/// before the DMP's smoothing.
+const PROBE_HEIGHT: f64 = 40.0;
 
 /// Why a skill operation failed.
 #[derive(Debug, Error)]
@@ -114,13 +124,64 @@ impl Skill {
         self.delays.prior()
     }
 
+    /// True when the skill's delay comes from a probe that has not run yet.
+    #[must_use]
+    pub fn needs_probe(&self) -> bool {
+        self.spec.ilc.delay_method == DelayMethod::Probe
+            && self.spec.ilc.fixed_delay_s.is_none()
+            && self.delays.prior().is_none()
+    }
+
+    /// The delay probe ([`DelayMethod::Probe`]): on the probe task, a rollout
+    /// with zero feed-forward, then one with a bump of the middle basis
+    /// function on every joint ([`PROBE_HEIGHT`]), [`PROBE_REPEATS`] times;
+    /// the delay is the median [`pulse_delay`] and becomes the skill's delay
+    /// for every task. The rollouts are not part of any task's count.
+    pub fn probe_delay<R: RolloutRunner + ?Sized>(
+        &mut self,
+        runner: &mut R,
+    ) -> Result<Option<DelayEstimate>, SkillError> {
+        let Some(task) = self.spec.probe_task.clone() else {
+            return Ok(None);
+        };
+        let per_dof = self.spec.dmp.params_per_dof();
+        let zero = Theta::zeros(self.spec.dof, per_dof);
+        let mut bump = zero.clone();
+        let k = self.spec.dmp.basis / 2;
+        for j in 0..self.spec.dof {
+            bump.of_dof_mut(j)[k] = PROBE_HEIGHT * self.spec.dmp.k_s;
+        }
+        let mut found = Vec::with_capacity(PROBE_REPEATS);
+        let mut period = 0.0;
+        for _ in 0..PROBE_REPEATS {
+            let a = runner.rollout(&task, &zero)?;
+            let b = runner.rollout(&task, &bump)?;
+            period = a.q.period_s();
+            let max = (self.spec.ilc.max_delay_s / period.max(f64::MIN_POSITIVE)).round() as usize;
+            if let Some(d) = pulse_delay(&a, &b, max) {
+                found.push(d);
+            }
+        }
+        if found.is_empty() {
+            return Ok(None);
+        }
+        found.sort_unstable();
+        let d = DelayEstimate::new(found[found.len() / 2], period, DelaySource::Probe);
+        self.delays.record(d);
+        Ok(Some(d))
+    }
+
     /// Runs ILC on `task` from θ₀ = PS(τ) without consolidating (nor
-    /// recording its delay; [`Skill::finish_task`] does both).
+    /// recording its delay; [`Skill::finish_task`] does both). Runs the
+    /// skill's delay probe first if it needs one.
     pub fn optimize<R: RolloutRunner + ?Sized>(
         &mut self,
         runner: &mut R,
         task: &Task,
     ) -> Result<IlcOutcome, SkillError> {
+        if self.needs_probe() {
+            self.probe_delay(runner)?;
+        }
         let theta0 = self.memory.predict(task)?;
         let outcome = optimize(
             runner,

@@ -4,7 +4,7 @@
 //! short low-pass FIR h, a pure delay of d steps and a repeating disturbance w
 //! (what a feed-forward signal can cancel). The reference is a smooth curve.
 
-use skillmem_learner::delay::DelaySource;
+use skillmem_learner::delay::{DelayMethod, DelaySource};
 use skillmem_learner::ilc::IlcGains;
 use skillmem_learner::optimize::{optimize, IlcConfig};
 use skillmem_learner::runner::{RolloutRunner, RunnerError};
@@ -79,6 +79,8 @@ fn ilc_cancels_the_error_of_a_delayed_linear_plant_and_finds_its_delay() {
             },
             window: 10,
             max_delay_s: 0.4,
+            fixed_delay_s: None,
+            delay_method: DelayMethod::CrossCorrelation,
             stop: StopRule {
                 tolerance_mse: 1e-6,
                 min_gain: 0.01,

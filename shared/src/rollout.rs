@@ -22,6 +22,14 @@ pub struct RolloutStats {
     pub ticks: u64,
     /// Ticks at which the feedback command hit its output limit.
     pub saturated_ticks: u64,
+    /// Feedback ticks the station spent bringing the robot to the start
+    /// pose before the rollout (0 for a plant that is put there).
+    pub homing_ticks: u64,
+    /// RMS over joints of q̃(0) − q at the end of homing (the record's units).
+    pub homing_rms: f64,
+    /// The plant's own transport delay in this rollout, s, where the plant
+    /// knows it (a simulator), else 0.
+    pub plant_delay_s: f64,
 }
 
 /// The record of one rollout, at the control period.

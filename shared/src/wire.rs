@@ -19,8 +19,9 @@ use crate::dmp::Theta;
 use crate::model::ElmModel;
 use crate::msg::{ExecRequest, LoopTiming, PredictRequest, RolloutCommand, RolloutReport};
 
-/// Version of the envelope and of every payload layout.
-pub const WIRE_VERSION: u8 = 1;
+/// Version of the envelope and of every payload layout (2: rollout stats
+/// carry homing and the plant's delay).
+pub const WIRE_VERSION: u8 = 2;
 const MAGIC: [u8; 2] = *b"SK";
 const HEADER: usize = 4;
 
@@ -143,7 +144,7 @@ mod tests {
             task: Task(vec![0.5, 1.0]),
         })
         .expect("encodes");
-        let mut want = vec![b'S', b'K', 1, 4];
+        let mut want = vec![b'S', b'K', WIRE_VERSION, 4];
         want.extend_from_slice(&2u64.to_le_bytes()); // Vec length
         want.extend_from_slice(&0.5f64.to_le_bytes());
         want.extend_from_slice(&1.0f64.to_le_bytes());

@@ -8,9 +8,12 @@
 
 use skillmem_learner::experiment::bootstrap::{self, BootstrapConfig};
 use skillmem_learner::experiment::fig7::FIG7;
+use skillmem_learner::experiment::fig9::FIG9;
 use skillmem_learner::experiment::local::LocalRunner;
 use skillmem_learner::skill::Skill;
+use skillmem_learner::skills::affetto::affetto_spec;
 use skillmem_learner::skills::arm2::arm2_spec;
+use skillmem_robots::robot::affetto::AffettoRobot;
 use skillmem_robots::robot::arm2::Arm2Robot;
 use skillmem_robots::robot::shapes::ShapeFamily;
 use skillmem_shared::task::Task;
@@ -75,4 +78,63 @@ fn pid_alone_misses_the_path_by_two_centimetres_at_2_kg() {
         .expect("runs");
     let tip = robot.tip_rms_error(&r);
     assert!(tip >= 0.02, "tip RMS {tip} m");
+}
+
+/// Issue 8's figures: fig9 at 2 repetitions × 20 samples, seed 1.
+#[test]
+fn fig9_shows_the_bootstrapping_effect_on_affetto() {
+    let config = BootstrapConfig {
+        reps: 2,
+        samples: 20,
+        seed: 1,
+        tolerance_mse: None,
+    };
+    let result = bootstrap::run(&FIG9, &config, 2, &|_| {}).expect("experiment runs");
+    let means = bootstrap::means(&result);
+    let zero = result.zero_ffwd_mse;
+    assert!(
+        (means[0].0 / zero - 1.0).abs() < 0.01,
+        "n = 0: {} vs {zero}",
+        means[0].0
+    );
+    assert!(
+        means[20].0 <= 0.3 * zero,
+        "n = 20: {:.4} × zero",
+        means[20].0 / zero
+    );
+    let early = bootstrap::mean_rollouts(&result, 1, 3);
+    let late = bootstrap::mean_rollouts(&result, 16, 20);
+    assert!(
+        late <= 0.8 * early,
+        "rollouts {late} (n = 16..20) vs {early} (n = 1..3)"
+    );
+    // Every task used the skill's probed delay, the same for all (no collapse).
+    let delays: Vec<f64> = result
+        .reps
+        .iter()
+        .flat_map(|r| r.tasks.iter().map(|t| t.delay.seconds))
+        .collect();
+    assert!(
+        delays
+            .iter()
+            .all(|d| (d - delays[0]).abs() < 1e-12 && *d > 0.1),
+        "{delays:?}"
+    );
+}
+
+#[test]
+fn ilc_alone_on_a_5_s_affetto_task_reaches_a_twentieth_of_the_pidf_error() {
+    let spec = affetto_spec(0);
+    let mut runner = LocalRunner::new(AffettoRobot::default(), spec.dmp.clone());
+    let mut skill = Skill::new(spec).expect("valid spec");
+    let task = Task(vec![ShapeFamily::shape_of_index(50), 5.0]);
+    let out = skill.optimize(&mut runner, &task).expect("runs");
+    let ratio = out.best_mse() / out.mse[0];
+    eprintln!(
+        "ILC alone, Affetto shape #50, T = 5 s: {ratio:.4} × PIDF-only after {} rollouts ({:?}, delay {} ms)",
+        out.rollouts(),
+        out.reason,
+        out.delay.seconds * 1e3
+    );
+    assert!(ratio <= 0.05, "{ratio} after {} rollouts", out.rollouts());
 }

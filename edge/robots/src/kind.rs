@@ -9,6 +9,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
+use crate::robot::affetto::AffettoRobot;
 use crate::robot::arm2::Arm2Robot;
 use crate::robot::Robot;
 
@@ -28,17 +29,20 @@ pub trait RobotVisitor {
 pub enum PlantKind {
     /// The simulated compliant 2-DOF arm (DESIGN.md §4).
     Arm2,
+    /// The simulated 6-DOF pneumatic arm of Affetto (DESIGN.md §4).
+    Affetto,
 }
 
 impl PlantKind {
     /// Every kind, in the order help texts list them.
-    pub const ALL: [PlantKind; 1] = [PlantKind::Arm2];
+    pub const ALL: [PlantKind; 2] = [PlantKind::Arm2, PlantKind::Affetto];
 
     /// The name used in configurations and on command lines.
     #[must_use]
     pub fn name(self) -> &'static str {
         match self {
             Self::Arm2 => "arm2",
+            Self::Affetto => "affetto",
         }
     }
 
@@ -46,6 +50,7 @@ impl PlantKind {
     pub fn visit<V: RobotVisitor>(self, visitor: V) -> V::Output {
         match self {
             Self::Arm2 => visitor.visit(Arm2Robot::default()),
+            Self::Affetto => visitor.visit(AffettoRobot::default()),
         }
     }
 
@@ -54,6 +59,7 @@ impl PlantKind {
     pub fn default_skill(self) -> &'static str {
         match self {
             Self::Arm2 => "arm2",
+            Self::Affetto => "affetto",
         }
     }
 }

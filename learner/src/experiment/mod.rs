@@ -1,7 +1,7 @@
 //! The paper's experiments (DESIGN.md §6).
 //!
 //! * [`bootstrap`] — the bootstrapping protocol of Fig. 7 and Fig. 9, for any
-//!   skill; [`fig7`] is its arm2 configuration;
+//!   skill; [`fig7`] is its arm2 configuration, [`fig9`] its Affetto one;
 //! * [`local`] — the in-process runner: the one place where the learner runs
 //!   robot models itself (through `skillmem-robots`: plants, controllers and
 //!   the job builder, no processes), so experiments need no edges. The
@@ -9,4 +9,5 @@
 
 pub mod bootstrap;
 pub mod fig7;
+pub mod fig9;
 pub mod local;

@@ -63,6 +63,16 @@ pub fn train(
         let s = lock(service.skill());
         (s.spec().ilc.clone(), s.spec().dmp.clone())
     };
+    // A skill whose delay comes from a probe measures it first, on the first edge.
+    if lock(service.skill()).needs_probe() {
+        let mut runner = RemoteRunner {
+            link: service.link().clone(),
+            edge: edges[0].clone(),
+            dmp: dmp.clone(),
+        };
+        let d = lock(service.skill()).probe_delay(&mut runner)?;
+        tracing::info!("delay probe on {}: {d:?}", edges[0]);
+    }
     std::thread::scope(|scope| {
         let workers: Vec<_> = edges
             .iter()

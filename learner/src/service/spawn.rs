@@ -40,6 +40,16 @@ impl EdgeProgram {
     }
 }
 
+impl EdgeProgram {
+    /// The same program driving `plant` (adds `--plant NAME` to its arguments).
+    #[must_use]
+    pub fn with_plant(mut self, plant: skillmem_robots::kind::PlantKind) -> Self {
+        self.subcommand
+            .extend(["--plant".into(), plant.name().into()]);
+        self
+    }
+}
+
 /// Spawned edge processes; killed on drop.
 pub struct EdgeProcesses {
     children: Vec<Child>,

@@ -20,6 +20,7 @@ use skillmem_shared::dmp::DmpConfig;
 use skillmem_shared::task::Task;
 
 use super::SkillDef;
+use crate::delay::DelayMethod;
 use crate::ilc::IlcGains;
 use crate::optimize::IlcConfig;
 use crate::skill::SkillSpec;
@@ -28,6 +29,9 @@ use crate::stop::StopRule;
 
 /// Absolute MSE tolerance of the arm2 skill, rad².
 pub const ARM2_TOLERANCE_RAD2: f64 = 1e-5;
+
+/// arm2 measures its delay per task (no probe).
+const PROBE: Option<Task> = None;
 
 /// The arm2 skill's learner settings, with the memory seeded by `seed`.
 #[must_use]
@@ -46,6 +50,8 @@ pub fn arm2_spec(seed: u64) -> SkillSpec {
             gains: IlcGains { kp, kd },
             window: 15,
             max_delay_s: 0.5,
+            fixed_delay_s: None,
+            delay_method: DelayMethod::CrossCorrelation,
             stop: StopRule {
                 tolerance_mse: ARM2_TOLERANCE_RAD2,
                 min_gain: 0.01,
@@ -57,6 +63,7 @@ pub fn arm2_spec(seed: u64) -> SkillSpec {
             seed,
             ..MemoryConfig::default()
         },
+        probe_task: PROBE,
     }
 }
 

@@ -6,6 +6,7 @@
 //! names the plant that serves it ([`SkillDef::plant`]), which the in-process
 //! experiments use to pick the robot model.
 
+pub mod affetto;
 pub mod arm2;
 
 use rand_chacha::ChaCha8Rng;
@@ -35,7 +36,7 @@ pub struct SkillDef {
 }
 
 /// Every skill this build knows.
-pub const ALL: [SkillDef; 1] = [arm2::ARM2];
+pub const ALL: [SkillDef; 2] = [arm2::ARM2, affetto::AFFETTO];
 
 /// A skill name this build does not know.
 #[derive(Debug, Error, PartialEq, Eq)]

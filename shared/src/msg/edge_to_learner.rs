@@ -30,6 +30,9 @@ pub struct LoopTiming {
 
 /// How a commanded rollout ended.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+// The record is moved, not copied, and boxing it would change nothing on
+// the wire; the size difference is the record's own.
+#[allow(clippy::large_enum_variant)]
 pub enum RolloutOutcome {
     /// It ran; the record.
     Done(RolloutRecord),

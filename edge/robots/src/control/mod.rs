@@ -10,6 +10,7 @@
 //! feedback, antagonistic valve commands) another.
 
 pub mod pid;
+pub mod pidf;
 
 use crate::plant::Sensed;
 

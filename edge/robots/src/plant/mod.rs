@@ -11,6 +11,7 @@
 //! can fail ([`PlantFault`]: a robot behind a network can go silent); the
 //! fault is a plain value, so reporting it allocates nothing.
 
+pub mod affetto;
 pub mod arm2;
 
 use std::fmt;

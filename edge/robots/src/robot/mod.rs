@@ -9,6 +9,7 @@
 //! loop and the in-process runner are generic over this trait.
 //! [`arm2::Arm2Robot`] is the compliant 2-DOF arm of the paper's §III-A.
 
+pub mod affetto;
 pub mod arm2;
 pub mod shapes;
 

@@ -1,0 +1,101 @@
+//! The Affetto skill: its learner settings, training tasks and test set
+//! (paper §III-B, DESIGN.md §3–4).
+//!
+//! τ = (shape s, duration T s); q in % of each joint's range, u_ffwd a
+//! desired pressure difference in kPa, MSE in %² (the paper's "MSE in
+//! relation to the actuator range"), measured on the joint position the
+//! PIDF sees, after the sensor filter.
+//!
+//! Settings: DMP K = 20 per joint, `k_s = 400` (√k_s·Δ = 0.67 at 30 Hz);
+//! ILC `k_P = 6` kPa/% per joint (0.75 × a base gain of 8 kPa per %, the
+//! paper's factor), `k_D = 0`, Gaussian window 20 control steps (the
+//! paper's), delay search up to 0.5 s; stop at an absolute MSE of
+//! [`AFFETTO_TOLERANCE_PCT2`], after 3 rollouts without 1 % progress, or
+//! at 50; memory H = 50, λ = 1e-3, μ = 1.
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use skillmem_robots::kind::PlantKind;
+use skillmem_robots::robot::affetto::{AffettoRobot, MAX_DURATION_S, MIN_DURATION_S};
+use skillmem_robots::robot::shapes::ShapeFamily;
+use skillmem_shared::dmp::DmpConfig;
+use skillmem_shared::task::Task;
+
+use super::SkillDef;
+use crate::delay::DelayMethod;
+use crate::ilc::IlcGains;
+use crate::optimize::IlcConfig;
+use crate::skill::SkillSpec;
+use crate::skill_memory::MemoryConfig;
+use crate::stop::StopRule;
+
+/// Absolute MSE tolerance of the Affetto skill, %².
+pub const AFFETTO_TOLERANCE_PCT2: f64 = 0.05;
+
+/// The Affetto skill's learner settings, with the memory seeded by `seed`.
+#[must_use]
+pub fn affetto_spec(seed: u64) -> SkillSpec {
+    SkillSpec {
+        name: "affetto".into(),
+        dof: 6,
+        space: AffettoRobot::task_space(),
+        dmp: DmpConfig {
+            k_s: 400.0,
+            ..DmpConfig::default()
+        },
+        ilc: IlcConfig {
+            gains: IlcGains {
+                kp: vec![6.0; 6],
+                kd: vec![0.0; 6],
+            },
+            window: 20,
+            max_delay_s: 0.5,
+            fixed_delay_s: None,
+            delay_method: DelayMethod::Probe,
+            stop: StopRule {
+                tolerance_mse: AFFETTO_TOLERANCE_PCT2,
+                min_gain: 0.01,
+                patience: 3,
+                max_rollouts: 50,
+            },
+        },
+        memory: MemoryConfig {
+            seed,
+            ..MemoryConfig::default()
+        },
+        // The delay probe's task: shape #50 at the shortest duration (a bump
+        // of one basis function is then ≈ 0.13 s wide).
+        probe_task: Some(Task(vec![ShapeFamily::shape_of_index(50), MIN_DURATION_S])),
+    }
+}
+
+/// A random training task: shape #i with i uniform in 1..=100, duration
+/// uniform in [1.6, 26.6] s (drawn in that order).
+pub fn sample(rng: &mut ChaCha8Rng) -> Task {
+    let index = rng.random_range(1..=100usize);
+    let duration = rng.random_range(MIN_DURATION_S..=MAX_DURATION_S);
+    Task(vec![ShapeFamily::shape_of_index(index), duration])
+}
+
+/// The fixed test set: shapes #1, #50, #100 × durations 1.6, 8, 20 s.
+#[must_use]
+pub fn test_set() -> Vec<Task> {
+    let mut tasks = Vec::new();
+    for index in [1, 50, 100] {
+        for duration in [MIN_DURATION_S, 8.0, 20.0] {
+            tasks.push(Task(vec![ShapeFamily::shape_of_index(index), duration]));
+        }
+    }
+    tasks
+}
+
+/// The Affetto skill.
+pub const AFFETTO: SkillDef = SkillDef {
+    name: "affetto",
+    plant: PlantKind::Affetto,
+    spec: affetto_spec,
+    sample,
+    test_set,
+    mse_unit: "%²",
+    test_set_text: "shapes #1, #50, #100 × durations 1.6, 8, 20 s (9 tasks)",
+};
