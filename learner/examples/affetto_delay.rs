@@ -46,13 +46,13 @@ fn main() -> anyhow::Result<()> {
             );
         }
     }
-    // The skill's probe, five times over (each the median of its repeats).
+    // The skill's probe, five times over (each on the averages of its repeats).
     let mut probes = Vec::new();
     for _ in 0..5 {
         let mut skill = Skill::new(affetto_spec(0))?;
         let d = skill.probe_delay(&mut runner)?;
         probes.push(d.map_or(f64::NAN, |d| d.seconds * 1e3));
     }
-    println!("probe delay (5 probes of 3 bumps each): {probes:.0?} ms");
+    println!("probe delay (5 probes of 8 bumps each): {probes:.0?} ms");
     Ok(())
 }

@@ -100,39 +100,86 @@ pub fn io_delay(a: &RolloutRecord, b: &RolloutRecord, max_shift: usize) -> Optio
     best.map(|(_, d)| d)
 }
 
-/// The probe's delay (control steps): the lag at which the response change
-/// `Δq = q_b − q_a` to a feed-forward bump `Δu = u_b − u_a` on every joint
-/// correlates best with the bump:
+/// The probe's delay (control steps): the peak of the impulse response from
+/// the feed-forward change `Δu = u_b − u_a` (a bump on every joint) to the
+/// response change `Δq = q_b − q_a`, estimated per joint by ridge-regularised
+/// deconvolution and summed over the joints, each normalised to its peak:
 ///
 /// ```text
-/// d̂ = argmax_{d ∈ [0, d_max]} Σ_j Σ_t Δu_j(t) Δq_j(t + d)
+/// ĥ_j = argmin_h Σ_t (Δq_j(t) − Σ_{k=0}^{3 d_max} h_k Δu_j(t − k))² + λ ‖h‖²,   λ = 10⁻³ · tr(XᵀX)/(3 d_max + 1)
+/// d̂   = argmax_{k ≤ d_max} Σ_j ĥ_j(k) / max_k |ĥ_j(k)|
 /// ```
 ///
-/// It measures the loop's lag for a bump one basis function wide (≈ 0.3 s
-/// on the probe task), which is the kind of signal an ILC update carries;
-/// it is longer than the peak of the response to a short pulse (see
-/// `ARCHITECTURE.md`). `None` when nothing changed or no lag correlates
-/// positively.
+/// This is the lag at which the closed loop's response to a feed-forward
+/// pulse peaks, whatever the bump's width. `a` and `b` are best averages of
+/// several rollouts each ([`crate::skill::Skill::probe_delay`]): each
+/// rollout has its own transport delay, and on a moving task that alone
+/// changes q by as much as the bump does. `None` when no joint's
+/// feed-forward changed or no response peak is positive.
 #[must_use]
 pub fn pulse_delay(a: &RolloutRecord, b: &RolloutRecord, max_shift: usize) -> Option<usize> {
     let (dof, n) = (a.q.channels(), a.q.len());
     if n == 0 || b.q.len() != n || b.q.channels() != dof {
         return None;
     }
-    let mut best: Option<(f64, usize)> = None;
-    for d in 0..=max_shift.min(n - 1) {
-        let mut cross = 0.0;
-        for j in 0..dof {
-            for t in 0..n - d {
-                let du = b.u_ffwd.at(j, t) - a.u_ffwd.at(j, t);
-                cross += du * (b.q.at(j, t + d) - a.q.at(j, t + d));
+    // The response outlasts d_max: fit three times as many taps, so that its
+    // tail is not folded into the last ones, and look for the peak within d_max.
+    let taps = (3 * max_shift + 1).min(n);
+    let mut total = vec![0.0; taps];
+    let mut used = 0;
+    for j in 0..dof {
+        let du: Vec<f64> = (0..n)
+            .map(|t| b.u_ffwd.at(j, t) - a.u_ffwd.at(j, t))
+            .collect();
+        let mut dq: Vec<f64> = (0..n).map(|t| b.q.at(j, t) - a.q.at(j, t)).collect();
+        if du.iter().map(|x| x * x).sum::<f64>() <= f64::MIN_POSITIVE {
+            continue;
+        }
+        // The rollouts start from slightly different states: take out the
+        // offset Δq has before the feed-forward changes at all.
+        let onset = du
+            .iter()
+            .position(|x| x.abs() > 1e-3 * du.iter().fold(0.0f64, |m, v| m.max(v.abs())))
+            .unwrap_or(0);
+        if onset > 0 {
+            let offset = dq[..onset].iter().sum::<f64>() / onset as f64;
+            dq.iter_mut().for_each(|x| *x -= offset);
+        }
+        let mut xtx = nalgebra::DMatrix::<f64>::zeros(taps, taps);
+        let mut xty = nalgebra::DVector::<f64>::zeros(taps);
+        for t in 0..n {
+            for k in 0..taps.min(t + 1) {
+                let xk = du[t - k];
+                xty[k] += xk * dq[t];
+                for l in 0..taps.min(t + 1) {
+                    xtx[(k, l)] += xk * du[t - l];
+                }
             }
         }
-        if cross > 0.0 && best.is_none_or(|(c, _)| cross > c) {
-            best = Some((cross, d));
+        let ridge = (1e-3 * xtx.trace() / taps as f64).max(f64::MIN_POSITIVE);
+        for k in 0..taps {
+            xtx[(k, k)] += ridge;
         }
+        let Some(h) = xtx.cholesky().map(|c| c.solve(&xty)) else {
+            continue;
+        };
+        let scale = h.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if !(scale > 0.0 && scale.is_finite()) {
+            continue;
+        }
+        for (t, v) in total.iter_mut().zip(h.iter()) {
+            *t += v / scale;
+        }
+        used += 1;
     }
-    best.map(|(_, d)| d)
+    if used == 0 {
+        return None;
+    }
+    let (k, peak) = total.iter().take(max_shift + 1).enumerate().fold(
+        (0, f64::NEG_INFINITY),
+        |(bk, bv), (k, &v)| if v > bv { (k, v) } else { (bk, bv) },
+    );
+    (peak > 0.0).then_some(k)
 }
 
 /// Which input → output estimator a skill uses within a task.

@@ -41,10 +41,13 @@ pub struct SkillSpec {
 }
 
 /// Feed-forward bumps of a delay probe.
-const PROBE_REPEATS: usize = 3;
-/// Height of a probe bump in the feed-forward's units (arm2 N·m, Affetto kPa),
-/// before the DMP's smoothing.
-const PROBE_HEIGHT: f64 = 40.0;
+const PROBE_REPEATS: usize = 8;
+/// Height of a probe bump's basis weight in the feed-forward's units
+/// (Affetto: kPa) over `k_s`; the decoded bump peaks at about a third of it
+/// (≈ 70 kPa on the Affetto probe task). 40 and 120 left the estimate 300–333
+/// ms from probe to probe, 200 gave 300 ms five times out of five
+/// (`examples/affetto_delay.rs`).
+const PROBE_HEIGHT: f64 = 200.0;
 
 /// Why a skill operation failed.
 #[derive(Debug, Error)]
@@ -135,8 +138,9 @@ impl Skill {
     /// The delay probe ([`DelayMethod::Probe`]): on the probe task, a rollout
     /// with zero feed-forward, then one with a bump of the middle basis
     /// function on every joint ([`PROBE_HEIGHT`]), [`PROBE_REPEATS`] times;
-    /// the delay is the median [`pulse_delay`] and becomes the skill's delay
-    /// for every task. The rollouts are not part of any task's count.
+    /// the delay is [`pulse_delay`] between the averages and becomes the
+    /// skill's delay for every task. The rollouts are not part of any task's
+    /// count.
     pub fn probe_delay<R: RolloutRunner + ?Sized>(
         &mut self,
         runner: &mut R,
@@ -151,22 +155,29 @@ impl Skill {
         for j in 0..self.spec.dof {
             bump.of_dof_mut(j)[k] = PROBE_HEIGHT * self.spec.dmp.k_s;
         }
-        let mut found = Vec::with_capacity(PROBE_REPEATS);
-        let mut period = 0.0;
-        for _ in 0..PROBE_REPEATS {
-            let a = runner.rollout(&task, &zero)?;
-            let b = runner.rollout(&task, &bump)?;
-            period = a.q.period_s();
-            let max = (self.spec.ilc.max_delay_s / period.max(f64::MIN_POSITIVE)).round() as usize;
-            if let Some(d) = pulse_delay(&a, &b, max) {
-                found.push(d);
+        // Average PROBE_REPEATS rollouts of each: every rollout has its own
+        // transport delay, whose effect on a moving task averages out while
+        // the bump's response adds up.
+        let mut a = runner.rollout(&task, &zero)?;
+        let mut b = runner.rollout(&task, &bump)?;
+        for _ in 1..PROBE_REPEATS {
+            let (a2, b2) = (runner.rollout(&task, &zero)?, runner.rollout(&task, &bump)?);
+            for (x, y) in a.q.as_mut_slice().iter_mut().zip(a2.q.as_slice()) {
+                *x += y;
+            }
+            for (x, y) in b.q.as_mut_slice().iter_mut().zip(b2.q.as_slice()) {
+                *x += y;
             }
         }
-        if found.is_empty() {
+        let w = 1.0 / PROBE_REPEATS as f64;
+        a.q.as_mut_slice().iter_mut().for_each(|x| *x *= w);
+        b.q.as_mut_slice().iter_mut().for_each(|x| *x *= w);
+        let period = a.q.period_s();
+        let max = (self.spec.ilc.max_delay_s / period.max(f64::MIN_POSITIVE)).round() as usize;
+        let Some(steps) = pulse_delay(&a, &b, max) else {
             return Ok(None);
-        }
-        found.sort_unstable();
-        let d = DelayEstimate::new(found[found.len() / 2], period, DelaySource::Probe);
+        };
+        let d = DelayEstimate::new(steps, period, DelaySource::Probe);
         self.delays.record(d);
         Ok(Some(d))
     }
