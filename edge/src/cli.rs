@@ -11,7 +11,7 @@ use clap::{Args, ValueEnum};
 use skillmem_shared::msg::NodeId;
 use skillmem_transport::ZenohConfig;
 
-use crate::config::{EdgeConfig, PlantKind, RealtimeConfig};
+use crate::config::{EdgeConfig, PlantKind, PlantSettings, RealtimeConfig};
 use crate::rt::pacing::Pacing;
 
 /// Pacing on the command line.
@@ -32,7 +32,7 @@ pub struct RunArgs {
     /// Edge name (A–Z a–z 0–9 _ . -) [default: edge-1].
     #[arg(long)]
     pub id: Option<NodeId>,
-    /// Plant: arm2 [default: arm2, or the file's].
+    /// Plant: arm2, affetto (simulated) or affetto-udp (the robot's UDP protocol) [default: arm2, or the file's].
     #[arg(long)]
     pub plant: Option<PlantKind>,
     /// Skill name [default: the plant's].
@@ -41,6 +41,15 @@ pub struct RunArgs {
     /// Pacing [default: max, or the file's].
     #[arg(long, value_enum)]
     pub pacing: Option<PacingArg>,
+    /// affetto-udp: the robot's address [default: 127.0.0.1:50010, or the file's].
+    #[arg(long)]
+    pub robot: Option<std::net::SocketAddr>,
+    /// affetto-udp: this edge's address for sensor packets [default: 127.0.0.1:50000].
+    #[arg(long)]
+    pub robot_listen: Option<std::net::SocketAddr>,
+    /// affetto-udp: sensor silence that sends the valves to the safe state, ms [default: 200].
+    #[arg(long)]
+    pub sensor_timeout_ms: Option<u32>,
     /// zenoh endpoint to listen on (repeatable) [default: tcp/127.0.0.1:7451].
     #[arg(long)]
     pub listen: Vec<String>,
@@ -60,6 +69,7 @@ impl RunArgs {
                 plant: PlantKind::Arm2,
                 pacing: Pacing::Max,
                 realtime: RealtimeConfig::default(),
+                plant_settings: PlantSettings::default(),
                 zenoh: ZenohConfig::loopback(7451, &[7447]),
             },
         };
@@ -74,6 +84,16 @@ impl RunArgs {
         }
         if let Some(skill) = self.skill {
             cfg.skill = skill;
+        }
+        let udp = &mut cfg.plant_settings.affetto_udp;
+        if let Some(a) = self.robot {
+            udp.robot = a;
+        }
+        if let Some(a) = self.robot_listen {
+            udp.listen = a;
+        }
+        if let Some(ms) = self.sensor_timeout_ms {
+            udp.sensor_timeout_ms = ms;
         }
         if let Some(p) = self.pacing {
             cfg.pacing = match p {

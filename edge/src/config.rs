@@ -7,6 +7,11 @@
 //! skill = "arm2"         # default: the plant's skill
 //! pacing = "realtime"    # or "max" (simulated plants, as fast as the CPU allows)
 //!
+//! [affetto_udp]          # only used with plant = "affetto-udp"
+//! robot = "127.0.0.1:50010"    # the robot listens for command packets here
+//! listen = "127.0.0.1:50000"   # sensor packets arrive here
+//! sensor_timeout_ms = 200      # silence → valves vented, rollout failed
+//!
 //! [realtime]             # only used with pacing = "realtime"
 //! priority = 80          # SCHED_FIFO priority, 1–99
 //! lock_memory = true     # mlockall
@@ -29,7 +34,8 @@ use skillmem_transport::ZenohConfig;
 
 use crate::rt::pacing::Pacing;
 
-pub use skillmem_robots::kind::PlantKind;
+pub use skillmem_robots::kind::{PlantKind, PlantSettings};
+use skillmem_robots::plant::affetto::udp::UdpSettings;
 pub use skillmem_shared::config::ConfigError;
 
 /// `[edge]` as written.
@@ -79,6 +85,9 @@ pub struct RawEdgeConfig {
     /// `[realtime]`.
     #[serde(default)]
     pub realtime: RealtimeConfig,
+    /// `[affetto_udp]`.
+    #[serde(default)]
+    pub affetto_udp: UdpSettings,
     /// `[zenoh]`.
     pub zenoh: ZenohConfig,
 }
@@ -109,6 +118,8 @@ pub struct EdgeConfig {
     pub pacing: Pacing,
     /// Real-time scheduling requests.
     pub realtime: RealtimeConfig,
+    /// What the plant needs beyond its name (the robot's UDP addresses).
+    pub plant_settings: PlantSettings,
     /// zenoh.
     pub zenoh: ZenohConfig,
 }
@@ -138,6 +149,9 @@ impl EdgeConfig {
             plant: raw.edge.plant,
             pacing: raw.edge.pacing,
             realtime: raw.realtime,
+            plant_settings: PlantSettings {
+                affetto_udp: raw.affetto_udp,
+            },
             zenoh: raw.zenoh,
         })
     }

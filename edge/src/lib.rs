@@ -7,8 +7,11 @@
 //!   [`skillmem_robots::robot::Robot`] and dispatching on the configured
 //!   plant;
 //! * [`config`], [`cli`] — its configuration file and command line;
+//! * [`affetto_sim`] — the simulated Affetto arm behind Affetto's UDP
+//!   protocol (`skillmem-edge affetto-sim`), a stand-in robot;
 //! * [`timing`] — loop statistics.
 
+pub mod affetto_sim;
 pub mod cli;
 pub mod config;
 pub mod link;

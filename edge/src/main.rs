@@ -45,6 +45,14 @@ enum Command {
     /// it. Without, the flags and the embedded defaults: peer mode on
     /// loopback, multicast scouting off, max pacing.
     Run(RunArgs),
+    /// Serve the simulated Affetto arm over Affetto's UDP protocol, in wall-clock time.
+    ///
+    /// A stand-in robot for an edge with plant = "affetto-udp": command
+    /// packets (12 integers 0–255) in on --robot-port, sensor packets (18
+    /// values: q in %, p_a, p_b in kPa per joint) out to --controller at
+    /// 100 Hz. Malformed datagrams are counted and ignored. Prints its
+    /// counters as JSON when stopped (SIGINT/SIGTERM).
+    AffettoSim(skillmem_edge::affetto_sim::SimArgs),
     /// Replay actuator torques open loop through a plant model (no controller).
     ///
     /// IN.csv has header `t,tau1,tau2`, rows 1 ms apart, torques in N·m held
@@ -98,6 +106,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 .init();
             run_edge(args)
         }
+        Command::AffettoSim(args) => skillmem_edge::affetto_sim::run(&args),
         Command::Simulate {
             plant: PlantKind::Arm2,
             load,

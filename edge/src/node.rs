@@ -30,7 +30,9 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use skillmem_robots::job::JobBuilder;
 use skillmem_robots::kind::RobotVisitor;
+use skillmem_robots::plant::PlantCounters;
 use skillmem_robots::robot::Robot;
+use skillmem_robots::station::Station;
 use skillmem_shared::dmp::Theta;
 use skillmem_shared::keys;
 use skillmem_shared::model::ElmModel;
@@ -63,13 +65,14 @@ const IDLE_POLL: Duration = Duration::from_millis(5);
 /// calling thread.
 pub fn run(config: EdgeConfig, shutdown: Arc<AtomicBool>) -> anyhow::Result<()> {
     struct Start(EdgeConfig, Arc<AtomicBool>);
+    let settings = config.plant_settings;
     impl RobotVisitor for Start {
         type Output = anyhow::Result<()>;
         fn visit<R: Robot>(self, robot: R) -> anyhow::Result<()> {
             run_robot(robot, self.0, self.1)
         }
     }
-    config.plant.visit(Start(config, shutdown))
+    config.plant.visit(&settings, Start(config, shutdown))
 }
 
 /// Runs an edge driving `robot` until `shutdown` is set.
@@ -85,6 +88,7 @@ pub fn run_robot<R: Robot>(
     let (rt_end, comms) = link::<R::Setup>(16_384);
     let counters = comms.counters.clone();
     let station = robot.station();
+    let plant_counters = station.counters();
     let (pacing, realtime) = (config.pacing, config.realtime);
     let period = Duration::from_secs_f64(robot.tick_period_s());
     let period_us = u64::try_from(period.as_micros()).unwrap_or(u64::MAX);
@@ -113,6 +117,10 @@ pub fn run_robot<R: Robot>(
         state: "idle".into(),
         scheduling: format!("{pacing:?}: {scheduling}").to_lowercase(),
         timing: Default::default(),
+        faults: 0,
+        last_fault: None,
+        malformed_packets: 0,
+        sensor_packets: 0,
     }));
 
     let (tx, rx) = mpsc::channel::<Event>();
@@ -157,6 +165,8 @@ pub fn run_robot<R: Robot>(
         last_timing: Default::default(),
         model: None,
         timing: TimingStats::new(period_us),
+        last_fault: None,
+        plant_counters,
     };
     // A late joiner asks for the latest model (bounded; the learner also
     // republishes when it sees a new edge).
@@ -198,6 +208,10 @@ pub fn run_robot<R: Robot>(
             let json = status.lock().ok().and_then(|mut s| {
                 now.write_to(&mut s);
                 s.timing = comms_side.last_timing;
+                s.last_fault.clone_from(&comms_side.last_fault);
+                if let Some(c) = &comms_side.plant_counters {
+                    s.sensor_packets = c.packets.load(Ordering::Relaxed);
+                }
                 // Pushed on change, not for timing alone (that is telemetry).
                 changed.then(|| wire::to_json(&*s).ok()).flatten()
             });
@@ -222,12 +236,16 @@ struct Headline {
     rollouts: u64,
     busy: bool,
     safe: bool,
+    faults: u64,
+    malformed: u64,
 }
 
 impl Headline {
     fn write_to(self, s: &mut EdgeStatus) {
         s.model_version = self.model_version;
         s.rollouts = self.rollouts;
+        s.faults = self.faults;
+        s.malformed_packets = self.malformed;
         s.state = match (self.safe, self.busy) {
             (true, false) => "safe",
             (_, true) => "busy",
@@ -252,6 +270,10 @@ struct Comms<R: Robot> {
     last_timing: skillmem_shared::msg::LoopTiming,
     model: Option<ElmModel>,
     timing: TimingStats,
+    /// The last plant fault, as reported.
+    last_fault: Option<String>,
+    /// The plant driver's counters, if it keeps some.
+    plant_counters: Option<Arc<PlantCounters>>,
 }
 
 impl<R: Robot> Comms<R> {
@@ -261,6 +283,11 @@ impl<R: Robot> Comms<R> {
             rollouts: Counters::get(&counters.rollouts),
             busy: self.in_flight > 0 || !self.pending.is_empty(),
             safe: counters.safe.load(Ordering::Relaxed),
+            faults: Counters::get(&counters.faults),
+            malformed: self
+                .plant_counters
+                .as_ref()
+                .map_or(0, |c| c.malformed.load(Ordering::Relaxed)),
         }
     }
 
@@ -372,6 +399,7 @@ impl<R: Robot> Comms<R> {
                 None => RolloutOutcome::Done(run.into_record()),
                 Some(f) => {
                     tracing::warn!(edge = %self.id, "rollout failed, plant in its safe state: {f}");
+                    self.last_fault = Some(f.to_string());
                     RolloutOutcome::Failed(format!(
                         "plant fault: {f}; the plant is in its safe state"
                     ))

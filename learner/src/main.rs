@@ -102,6 +102,9 @@ enum Command {
     /// The edge's `run` (spawned by demo, experiments and tests).
     #[command(hide = true)]
     EdgeWorker(RunArgs),
+    /// The edge's `affetto-sim` (spawned by tests).
+    #[command(hide = true)]
+    AffettoSim(skillmem_edge::affetto_sim::SimArgs),
     /// Benchmarks that need processes.
     #[command(subcommand)]
     Bench(Bench),
@@ -301,6 +304,7 @@ fn main() -> anyhow::Result<()> {
     init_log();
     match Cli::parse().command {
         Command::EdgeWorker(args) => skillmem_edge::cli::run_edge(args),
+        Command::AffettoSim(args) => skillmem_edge::affetto_sim::run(&args),
         Command::BenchPong { listen, connect } => bench::pong(listen, connect),
         Command::Bench(Bench::Hop { count, port }) => {
             let rows = bench::hop(port, count)?;

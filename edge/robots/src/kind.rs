@@ -9,9 +9,19 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use crate::robot::affetto::AffettoRobot;
+use crate::plant::affetto::udp::UdpSettings;
+use crate::robot::affetto::{AffettoHardware, AffettoRobot};
 use crate::robot::arm2::Arm2Robot;
 use crate::robot::Robot;
+
+/// What a plant needs from the configuration beyond its name.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantSettings {
+    /// `affetto-udp`: the robot's address, ours, the sensor time-out.
+    #[serde(default)]
+    pub affetto_udp: UdpSettings,
+}
 
 /// Code generic over the robot, called with the robot model of a
 /// [`PlantKind`] ([`PlantKind::visit`]): how a process that is generic over
@@ -31,11 +41,13 @@ pub enum PlantKind {
     Arm2,
     /// The simulated 6-DOF pneumatic arm of Affetto (DESIGN.md §4).
     Affetto,
+    /// Affetto (or `skillmem-edge affetto-sim`) over its UDP protocol.
+    AffettoUdp,
 }
 
 impl PlantKind {
     /// Every kind, in the order help texts list them.
-    pub const ALL: [PlantKind; 2] = [PlantKind::Arm2, PlantKind::Affetto];
+    pub const ALL: [PlantKind; 3] = [PlantKind::Arm2, PlantKind::Affetto, PlantKind::AffettoUdp];
 
     /// The name used in configurations and on command lines.
     #[must_use]
@@ -43,14 +55,20 @@ impl PlantKind {
         match self {
             Self::Arm2 => "arm2",
             Self::Affetto => "affetto",
+            Self::AffettoUdp => "affetto-udp",
         }
     }
 
-    /// Calls `visitor` with this plant's robot model (default parameters).
-    pub fn visit<V: RobotVisitor>(self, visitor: V) -> V::Output {
+    /// Calls `visitor` with this plant's robot model (default parameters,
+    /// and `settings` where the plant needs them).
+    pub fn visit<V: RobotVisitor>(self, settings: &PlantSettings, visitor: V) -> V::Output {
         match self {
             Self::Arm2 => visitor.visit(Arm2Robot::default()),
             Self::Affetto => visitor.visit(AffettoRobot::default()),
+            Self::AffettoUdp => visitor.visit(AffettoHardware {
+                model: AffettoRobot::default(),
+                udp: settings.affetto_udp,
+            }),
         }
     }
 
@@ -59,7 +77,7 @@ impl PlantKind {
     pub fn default_skill(self) -> &'static str {
         match self {
             Self::Arm2 => "arm2",
-            Self::Affetto => "affetto",
+            Self::Affetto | Self::AffettoUdp => "affetto",
         }
     }
 }

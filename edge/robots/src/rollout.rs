@@ -219,6 +219,7 @@ impl<'a> RolloutRun<'a> {
         }
         let (n, s) = (self.tick / self.substeps, self.tick % self.substeps);
         let dof = self.q_ref.len();
+        plant.refresh()?;
         plant.sense(&mut self.sensed);
         for j in 0..dof {
             self.q_ref[j] = self.reference.q.at(j, self.tick);

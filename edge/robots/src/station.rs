@@ -27,6 +27,10 @@ pub trait Station: Send + 'static {
     fn hold(&mut self) -> Result<(), PlantFault>;
     /// After a fault: command the plant's safe state.
     fn safe(&mut self);
+    /// The plant driver's counters for the status, where it keeps some.
+    fn counters(&self) -> Option<std::sync::Arc<crate::plant::PlantCounters>> {
+        None
+    }
 }
 
 /// Runs `run` on `station` to the end, as fast as the CPU allows.

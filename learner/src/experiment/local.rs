@@ -7,7 +7,7 @@
 //! the plant a skill names.
 
 use skillmem_robots::job::JobBuilder;
-use skillmem_robots::kind::{PlantKind, RobotVisitor};
+use skillmem_robots::kind::{PlantKind, PlantSettings, RobotVisitor};
 use skillmem_robots::robot::{Robot, RobotError};
 use skillmem_robots::station::play;
 use skillmem_shared::dmp::{DmpConfig, Theta};
@@ -67,5 +67,5 @@ pub fn factory(plant: PlantKind, dmp: DmpConfig) -> Box<RunnerFactory<'static>> 
             Box::new(move || Box::new(LocalRunner::new(robot.clone(), dmp.clone())))
         }
     }
-    plant.visit(Make(dmp))
+    plant.visit(&PlantSettings::default(), Make(dmp))
 }

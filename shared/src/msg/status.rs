@@ -17,12 +17,24 @@ pub struct EdgeStatus {
     pub model_version: u64,
     /// Rollouts executed.
     pub rollouts: u64,
-    /// `idle` or `busy`.
+    /// `idle`, `busy`, or `safe` (after a plant fault, until the next rollout).
     pub state: String,
     /// Pacing (`realtime` or `max`) and the scheduling obtained.
     pub scheduling: String,
     /// Loop timing.
     pub timing: LoopTiming,
+    /// Rollouts ended by a plant fault (the plant then went to its safe state).
+    #[serde(default)]
+    pub faults: u64,
+    /// The last plant fault, if any.
+    #[serde(default)]
+    pub last_fault: Option<String>,
+    /// Datagrams from the robot that were not sensor packets (network plants).
+    #[serde(default)]
+    pub malformed_packets: u64,
+    /// Sensor packets received (network plants).
+    #[serde(default)]
+    pub sensor_packets: u64,
 }
 
 /// What a learner reports about itself.

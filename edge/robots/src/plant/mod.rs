@@ -86,9 +86,27 @@ pub trait Plant {
     fn period_s(&self) -> f64;
     /// Advances one feedback period holding `command` ([`Plant::actuators`] values).
     fn step(&mut self, command: &[f64]) -> Result<(), PlantFault>;
+    /// Takes in what the sensors reported since the last call, just before
+    /// [`Plant::sense`] (a network driver reads its socket here, so that the
+    /// controller sees the newest packet); a simulator has nothing to do.
+    fn refresh(&mut self) -> Result<(), PlantFault> {
+        Ok(())
+    }
     /// Writes the current sensor readings into `out`.
     fn sense(&self, out: &mut Sensed);
     /// Commands the plant's safe state (e.g. valves vented); a simulated
     /// torque-driven plant has none beyond zero torque.
     fn safe(&mut self) {}
+}
+
+/// Counters a plant driver keeps for the edge's status (atomics: the
+/// control thread writes them, the comms thread reads them).
+#[derive(Debug, Default)]
+pub struct PlantCounters {
+    /// Sensor packets received and used.
+    pub packets: std::sync::atomic::AtomicU64,
+    /// Datagrams that were not sensor packets (counted and skipped).
+    pub malformed: std::sync::atomic::AtomicU64,
+    /// Sensor time-outs (each sends the plant to its safe state).
+    pub timeouts: std::sync::atomic::AtomicU64,
 }

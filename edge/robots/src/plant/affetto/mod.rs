@@ -39,7 +39,9 @@ pub mod chain;
 pub mod common;
 pub mod dynamics;
 pub mod sensor;
+pub mod udp;
 pub mod valve;
+pub mod wire;
 
 use rand::SeedableRng;
 

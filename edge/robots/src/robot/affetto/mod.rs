@@ -20,11 +20,13 @@
 //! * The DMP's phase runs over the whole rollout (x = 1 − n/(len − 1)), so
 //!   durations 16× apart share one θ layout of 6 × 22 values.
 
+mod hardware;
 pub mod ik;
 pub mod path;
 mod station;
 
-pub use station::{AffettoSetup, AffettoStation, Homing, RolloutStart};
+pub use hardware::AffettoHardware;
+pub use station::{AffettoSetup, AffettoStation, Homing, StationPlant};
 
 use skillmem_shared::signal::Signal;
 use skillmem_shared::task::{Task, TaskAxis, TaskSpace};

@@ -70,17 +70,21 @@ pub struct AffettoStation<P: Plant = AffettoSim> {
     command: [f64; N_CHAMBERS],
 }
 
-/// What a plant of this station can do beyond [`Plant`]: start a rollout.
-pub trait RolloutStart {
+/// What a plant of this station offers beyond [`Plant`].
+pub trait StationPlant {
     /// Called at the start of every rollout (a simulator draws its delay).
     fn new_rollout(&mut self) {}
     /// The plant's transport delay in this rollout, s, where it knows it.
     fn delay_s(&self) -> f64 {
         0.0
     }
+    /// The driver's counters, where it keeps some (a network driver).
+    fn counters(&self) -> Option<std::sync::Arc<crate::plant::PlantCounters>> {
+        None
+    }
 }
 
-impl RolloutStart for AffettoSim {
+impl StationPlant for AffettoSim {
     fn new_rollout(&mut self) {
         AffettoSim::new_rollout(self);
     }
@@ -89,7 +93,7 @@ impl RolloutStart for AffettoSim {
     }
 }
 
-impl<P: Plant + RolloutStart> AffettoStation<P> {
+impl<P: Plant + StationPlant> AffettoStation<P> {
     /// A station driving `plant` with `pidf` every `period_s`.
     pub fn new(plant: P, pidf: PidfController, homing: Homing, period_s: f64) -> Self {
         let ticks = |s: f64| (s / period_s).round().max(0.0) as u64;
@@ -123,6 +127,7 @@ impl<P: Plant + RolloutStart> AffettoStation<P> {
 
     /// One PIDF tick towards `self.q_ref` with zero feed-forward.
     fn track(&mut self) -> Result<(), PlantFault> {
+        self.plant.refresh()?;
         self.plant.sense(&mut self.sensed);
         self.pidf.command(
             &self.q_ref,
@@ -136,7 +141,7 @@ impl<P: Plant + RolloutStart> AffettoStation<P> {
     }
 }
 
-impl<P: Plant + RolloutStart + Send + 'static> Station for AffettoStation<P> {
+impl<P: Plant + StationPlant + Send + 'static> Station for AffettoStation<P> {
     type Setup = AffettoSetup;
 
     fn begin(&mut self, _setup: &AffettoSetup, run: &RolloutRun<'_>) {
@@ -202,5 +207,9 @@ impl<P: Plant + RolloutStart + Send + 'static> Station for AffettoStation<P> {
 
     fn safe(&mut self) {
         self.plant.safe();
+    }
+
+    fn counters(&self) -> Option<std::sync::Arc<crate::plant::PlantCounters>> {
+        self.plant.counters()
     }
 }

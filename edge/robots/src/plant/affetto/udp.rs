@@ -1,0 +1,208 @@
+//! The real robot (or `skillmem-edge affetto-sim`) behind Affetto's UDP
+//! protocol ([`super::wire`]) as a [`Plant`]: the edge's hardware driver.
+//!
+//! One non-blocking socket bound to the controller's address. Each tick,
+//! [`Plant::refresh`] takes the newest sensor packet that has arrived (all
+//! waiting datagrams are drained; malformed ones are counted in
+//! [`PlantCounters::malformed`] and skipped) just before the controller
+//! reads it, and [`Plant::step`] quantises the 12 valve commands (kPa →
+//! 0–255) and sends one command packet to the robot. The control loop's
+//! realtime pacing gives the 30 Hz; the step itself never blocks. When no
+//! sensor packet has arrived for [`UdpSettings::sensor_timeout_ms`] the step
+//! fails with [`PlantFault::SensorTimeout`] and the loop sends the plant to
+//! its safe state ([`Plant::safe`]: every valve vented, code 0). Nothing here
+//! allocates after [`AffettoUdp::bind`].
+
+use std::net::{SocketAddr, UdpSocket};
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use super::chain::NJ;
+use super::common::N_CHAMBERS;
+use super::valve::quantise_kpa;
+use super::wire::{self, CONTROLLER_PORT, MAX_COMMAND_BYTES, ROBOT_PORT};
+use crate::plant::{Plant, PlantCounters, PlantFault, Sensed};
+
+/// Where the robot is and how long it may be silent.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UdpSettings {
+    /// The robot's address (it listens there for command packets).
+    #[serde(default = "default_robot")]
+    pub robot: SocketAddr,
+    /// This controller's address (the robot sends sensor packets there).
+    #[serde(default = "default_listen")]
+    pub listen: SocketAddr,
+    /// Silence after which the plant goes to its safe state, ms.
+    #[serde(default = "default_timeout")]
+    pub sensor_timeout_ms: u32,
+}
+
+fn default_robot() -> SocketAddr {
+    SocketAddr::from(([127, 0, 0, 1], ROBOT_PORT))
+}
+fn default_listen() -> SocketAddr {
+    SocketAddr::from(([127, 0, 0, 1], CONTROLLER_PORT))
+}
+fn default_timeout() -> u32 {
+    200
+}
+
+impl Default for UdpSettings {
+    fn default() -> Self {
+        Self {
+            robot: default_robot(),
+            listen: default_listen(),
+            sensor_timeout_ms: default_timeout(),
+        }
+    }
+}
+
+/// The robot over UDP.
+#[derive(Debug)]
+pub struct AffettoUdp {
+    settings: UdpSettings,
+    socket: Result<UdpSocket, std::io::ErrorKind>,
+    period_s: f64,
+    last_packet: Instant,
+    q: [f64; NJ],
+    pressure: [f64; N_CHAMBERS],
+    counters: Arc<PlantCounters>,
+}
+
+impl AffettoUdp {
+    /// Binds the controller's socket. A bind that fails is kept as the
+    /// plant's fault: every step then reports it (the edge goes safe and
+    /// says why) rather than the edge failing to start.
+    #[must_use]
+    pub fn bind(settings: UdpSettings, period_s: f64) -> Self {
+        let socket = UdpSocket::bind(settings.listen)
+            .and_then(|s| s.set_nonblocking(true).map(|()| s))
+            .map_err(|e| e.kind());
+        Self {
+            settings,
+            socket,
+            period_s,
+            last_packet: Instant::now(),
+            q: [50.0; NJ],
+            pressure: [0.0; N_CHAMBERS],
+            counters: Arc::new(PlantCounters::default()),
+        }
+    }
+
+    /// The driver's counters.
+    #[must_use]
+    pub fn counters(&self) -> Arc<PlantCounters> {
+        self.counters.clone()
+    }
+
+    /// Sends 12 valve codes.
+    fn send(&self, codes: &[u8; N_CHAMBERS]) -> Result<(), PlantFault> {
+        let socket = self.socket.as_ref().map_err(|k| PlantFault::Link(*k))?;
+        let mut buf = [0u8; MAX_COMMAND_BYTES];
+        let n = wire::format_command(codes, &mut buf);
+        match socket.send_to(&buf[..n], self.settings.robot) {
+            Ok(_) => Ok(()),
+            // A full send buffer or an unreachable port (ICMP) is the robot's
+            // silence, which the sensor time-out catches.
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::ConnectionRefused
+                ) =>
+            {
+                Ok(())
+            }
+            Err(e) => Err(PlantFault::Link(e.kind())),
+        }
+    }
+
+    /// Takes every waiting datagram; keeps the newest valid sensor packet.
+    fn drain(&mut self) {
+        let Ok(socket) = self.socket.as_ref() else {
+            return;
+        };
+        let mut buf = [0u8; 1024];
+        loop {
+            match socket.recv_from(&mut buf) {
+                Ok((n, _)) => match wire::parse_sensor(&buf[..n]) {
+                    Ok(v) => {
+                        for j in 0..NJ {
+                            self.q[j] = v[3 * j];
+                            self.pressure[2 * j] = v[3 * j + 1];
+                            self.pressure[2 * j + 1] = v[3 * j + 2];
+                        }
+                        self.last_packet = Instant::now();
+                        self.counters.packets.fetch_add(1, Ordering::Relaxed);
+                    }
+                    Err(_) => {
+                        self.counters.malformed.fetch_add(1, Ordering::Relaxed);
+                    }
+                },
+                // WouldBlock: nothing more waiting; ConnectionRefused: an ICMP
+                // echo of an earlier send to a closed port.
+                Err(_) => return,
+            }
+        }
+    }
+}
+
+impl Plant for AffettoUdp {
+    fn dof(&self) -> usize {
+        NJ
+    }
+
+    fn actuators(&self) -> usize {
+        N_CHAMBERS
+    }
+
+    fn pressures(&self) -> usize {
+        N_CHAMBERS
+    }
+
+    fn period_s(&self) -> f64 {
+        self.period_s
+    }
+
+    fn step(&mut self, command: &[f64]) -> Result<(), PlantFault> {
+        let codes: [u8; N_CHAMBERS] = std::array::from_fn(|i| quantise_kpa(command[i]));
+        self.send(&codes)
+    }
+
+    fn refresh(&mut self) -> Result<(), PlantFault> {
+        self.drain();
+        let silent = self.last_packet.elapsed();
+        let ms = u32::try_from(silent.as_millis()).unwrap_or(u32::MAX);
+        if ms > self.settings.sensor_timeout_ms {
+            self.counters.timeouts.fetch_add(1, Ordering::Relaxed);
+            return Err(PlantFault::SensorTimeout { ms });
+        }
+        Ok(())
+    }
+
+    fn sense(&self, out: &mut Sensed) {
+        out.q.copy_from_slice(&self.q);
+        out.dq.fill(0.0);
+        out.pressure.copy_from_slice(&self.pressure);
+    }
+
+    fn safe(&mut self) {
+        let _ = self.send(&[0; N_CHAMBERS]);
+        // Keep reading, so that a robot that comes back is seen at once.
+        self.drain();
+    }
+}
+
+impl crate::robot::affetto::StationPlant for AffettoUdp {
+    fn new_rollout(&mut self) {
+        // A fresh rollout gets a fresh time-out window once the robot talks.
+        self.drain();
+    }
+
+    fn counters(&self) -> Option<Arc<PlantCounters>> {
+        Some(self.counters.clone())
+    }
+}
