@@ -25,6 +25,7 @@ use skillmem_learner::config::{LearnerConfig, SessionConfig};
 use skillmem_learner::demo::{self, DemoConfig};
 use skillmem_learner::experiment::bootstrap::{self, Figure, RunnerFactory};
 use skillmem_learner::experiment::fig7::FIG7;
+use skillmem_learner::experiment::fig8b;
 use skillmem_learner::experiment::fig9::FIG9;
 use skillmem_learner::service::edges::{EdgeLink, EdgePool, PooledRunner};
 use skillmem_learner::service::learner::LearnerService;
@@ -231,6 +232,34 @@ enum Experiment {
     /// Writes DIR/fig9.csv (rep,n,test_mse,zero_ffwd_mse,rollouts),
     /// DIR/fig9_tasks.csv (with the delay used per task) and DIR/fig9.md.
     Fig9(BootstrapArgs),
+    /// Fig. 8b: ILC alone on one Affetto task for every Gaussian window ×
+    /// gain factor of a grid (k_P = factor × 8 kPa/%).
+    ///
+    /// Writes DIR/fig8b.csv (window,gain_factor,final_mse,rollouts,diverged)
+    /// and DIR/fig8b.md.
+    Fig8b {
+        /// Plant model (affetto).
+        #[arg(long)]
+        plant: Option<PlantKind>,
+        /// Shape index #1..#100.
+        #[arg(long, default_value_t = 50)]
+        shape: usize,
+        /// Motion duration T, s (1.6–26.6).
+        #[arg(long, default_value_t = 5.0)]
+        duration: f64,
+        /// Gaussian windows, control steps (comma-separated).
+        #[arg(long, value_delimiter = ',', default_values_t = vec![5, 10, 20, 40, 80])]
+        windows: Vec<usize>,
+        /// Gain factors (comma-separated).
+        #[arg(long, value_delimiter = ',', default_values_t = vec![0.25, 0.5, 0.75, 1.0, 1.5, 2.0])]
+        factors: Vec<f64>,
+        /// Output directory.
+        #[arg(long, default_value = "out/fig8b")]
+        out: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
 }
 
 fn init_log() {
@@ -435,6 +464,53 @@ fn main() -> anyhow::Result<()> {
         }
         Command::Experiment(Experiment::Fig7(args)) => run_bootstrap(&FIG7, args),
         Command::Experiment(Experiment::Fig9(args)) => run_bootstrap(&FIG9, args),
+        Command::Experiment(Experiment::Fig8b {
+            plant,
+            shape,
+            duration,
+            windows,
+            factors,
+            out,
+            threads,
+        }) => {
+            if let Some(p) = plant {
+                anyhow::ensure!(
+                    p == PlantKind::Affetto,
+                    "fig8b is the affetto skill's figure; --plant {p} is not its plant (affetto)"
+                );
+            }
+            anyhow::ensure!(
+                (1..=100).contains(&shape),
+                "--shape must be 1..100, not {shape}"
+            );
+            let config = fig8b::Fig8bConfig {
+                task: Task(vec![(shape - 1) as f64 / 99.0, duration]),
+                windows,
+                factors,
+            };
+            let threads = threads
+                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));
+            let start = Instant::now();
+            let total = config.windows.len() * config.factors.len();
+            eprintln!("fig8b: {total} cells on {threads} threads");
+            let done = std::sync::atomic::AtomicUsize::new(0);
+            let (delay, cells) = fig8b::run(&config, threads, &|c| {
+                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                eprintln!(
+                    "  [{n}/{total}] window {}, factor {}: {:.4} × PIDF-only in {} rollouts{} ({:.1} s)",
+                    c.window,
+                    c.factor,
+                    c.final_mse / c.zero_mse,
+                    c.rollouts,
+                    if c.diverged { ", diverged" } else { "" },
+                    start.elapsed().as_secs_f64()
+                );
+            })?;
+            let summary = fig8b::write(&config, delay, &cells, &out)?;
+            println!("{summary}");
+            eprintln!("wrote {}", out.join("fig8b.csv").display());
+            Ok(())
+        }
     }
 }
 

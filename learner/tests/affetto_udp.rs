@@ -12,7 +12,7 @@
 use std::net::UdpSocket;
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
-use std::sync::{mpsc, Arc};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use skillmem_learner::experiment::local::LocalRunner;
@@ -23,10 +23,8 @@ use skillmem_learner::skills::affetto::affetto_spec;
 use skillmem_robots::kind::PlantKind;
 use skillmem_robots::robot::affetto::AffettoRobot;
 use skillmem_shared::dmp::Theta;
-use skillmem_shared::keys;
-use skillmem_shared::msg::{EdgeStatus, NodeId};
+use skillmem_shared::msg::NodeId;
 use skillmem_shared::task::Task;
-use skillmem_shared::wire;
 use skillmem_transport::{Node, ZenohConfig};
 
 const EXE: &str = env!("CARGO_BIN_EXE_skillmem-learner");
@@ -53,39 +51,7 @@ fn affetto_sim(robot_port: u16, controller_port: u16) -> Killed {
     )
 }
 
-/// Waits (bounded, on pushed changes) for an edge status that satisfies `ready`.
-fn wait_status(
-    node: &Node,
-    edge: &NodeId,
-    ready: impl Fn(&EdgeStatus) -> bool,
-) -> Option<EdgeStatus> {
-    let key = keys::status(&NodeId::new("affetto").expect("valid"), edge);
-    let (tx, rx) = mpsc::channel();
-    let _changes = node
-        .subscribe_raw(&key, move |json| {
-            let _ = tx.send(json);
-        })
-        .expect("subscribe");
-    let deadline = Instant::now() + Duration::from_secs(20);
-    let mut seen = node
-        .query_raw(&key, Duration::from_secs(2))
-        .expect("query")
-        .into_iter();
-    loop {
-        let json = match seen.next() {
-            Some(json) => json,
-            None => rx
-                .recv_timeout(deadline.saturating_duration_since(Instant::now()))
-                .ok()?,
-        };
-        if let Some(s) = wire::from_json::<EdgeStatus>(&json)
-            .ok()
-            .filter(|s| ready(s))
-        {
-            return Some(s);
-        }
-    }
-}
+mod common;
 
 #[test]
 fn the_udp_path_tracks_like_the_simulation_and_goes_safe_when_the_robot_falls_silent() {
@@ -148,7 +114,8 @@ fn the_udp_path_tracks_like_the_simulation_and_goes_safe_when_the_robot_falls_si
             .send_to(g, ("127.0.0.1", sensor_port))
             .expect("send");
     }
-    let s = wait_status(&node, &edge, |s| s.malformed_packets >= 3).expect("malformed counted");
+    let s = common::wait_status(&node, "affetto", &edge, |s| s.malformed_packets >= 3)
+        .expect("malformed counted");
     assert!(s.sensor_packets > 100, "{s:?}");
     assert_eq!(s.faults, 0);
 
@@ -166,7 +133,8 @@ fn the_udp_path_tracks_like_the_simulation_and_goes_safe_when_the_robot_falls_si
         took < Duration::from_millis(200 + 500),
         "failed after {took:?}"
     );
-    let s = wait_status(&node, &edge, |s| s.state == "safe").expect("safe state");
+    let s =
+        common::wait_status(&node, "affetto", &edge, |s| s.state == "safe").expect("safe state");
     assert_eq!(s.faults, 1);
     assert!(
         s.last_fault

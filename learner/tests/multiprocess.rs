@@ -22,6 +22,16 @@ use skillmem_transport::{Node, ZenohConfig};
 
 const WAIT: Duration = Duration::from_secs(60);
 
+mod common;
+
+fn wait_status(
+    node: &Node,
+    edge: &NodeId,
+    ready: impl Fn(&EdgeStatus) -> bool,
+) -> Option<EdgeStatus> {
+    common::wait_status(node, "arm2", edge, ready)
+}
+
 fn program() -> EdgeProgram {
     EdgeProgram {
         path: PathBuf::from(env!("CARGO_BIN_EXE_skillmem-learner")),
@@ -49,40 +59,6 @@ fn tasks(n: usize) -> Vec<Task> {
             ])
         })
         .collect()
-}
-
-/// Waits until an edge's JSON status satisfies `ready` (bounded): subscribes
-/// to its pushed changes, then asks once for the state before the
-/// subscription, then waits for changes — no polling.
-fn wait_status(
-    node: &Node,
-    edge: &NodeId,
-    ready: impl Fn(&EdgeStatus) -> bool,
-) -> Option<EdgeStatus> {
-    let key = keys::status(&NodeId::new("arm2").expect("valid"), edge);
-    let (tx, rx) = mpsc::channel();
-    let _changes = node
-        .subscribe_raw(&key, move |json| {
-            let _ = tx.send(json);
-        })
-        .expect("subscribe");
-    let deadline = Instant::now() + Duration::from_secs(20);
-    let current = node.query_raw(&key, Duration::from_secs(2)).expect("query");
-    let mut seen = current.into_iter();
-    loop {
-        let json = match seen.next() {
-            Some(json) => json,
-            None => rx
-                .recv_timeout(deadline.saturating_duration_since(Instant::now()))
-                .ok()?,
-        };
-        if let Some(s) = wire::from_json::<EdgeStatus>(&json)
-            .ok()
-            .filter(|s| ready(s))
-        {
-            return Some(s);
-        }
-    }
 }
 
 #[test]

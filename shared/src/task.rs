@@ -66,6 +66,20 @@ pub enum TaskError {
 }
 
 impl TaskSpace {
+    /// A task space from `(name, low, high)` triples; rejects empty or
+    /// inverted bounds.
+    pub fn from_bounds(axes: &[(&str, f64, f64)]) -> Result<Self, TaskError> {
+        Self::new(
+            axes.iter()
+                .map(|&(name, low, high)| TaskAxis {
+                    name: name.into(),
+                    low,
+                    high,
+                })
+                .collect(),
+        )
+    }
+
     /// A task space from its axes; rejects empty or inverted bounds.
     pub fn new(axes: Vec<TaskAxis>) -> Result<Self, TaskError> {
         for a in &axes {

@@ -10,8 +10,8 @@
 //!                       tick, push a TickSample (dropped and counted if full)
 //! ```
 //!
-//! The period is the robot's feedback tick ([`Robot::tick_period_s`]: 1 ms for
-//! arm2); buffers are sized by the station, not here. Idle in realtime pacing
+//! The period is the robot model's feedback tick ([`Robot::tick_period_s`]);
+//! buffers are sized by the station, not here. Idle in realtime pacing
 //! holds the pose (the robot is still controlled); idle in max pacing sleeps
 //! 200 µs per iteration instead of burning a core. A fault in `hold` also
 //! leads to Safe. [`ControlLoop::step`] is one iteration without pacing, for

@@ -1,5 +1,5 @@
-//! The bootstrapping experiment of the paper's Fig. 7 (arm2) and Fig. 9
-//! (Affetto), for any skill ([`Figure`]: a name, a title and a
+//! The bootstrapping experiment of the paper's Fig. 7 and Fig. 9, for any
+//! skill ([`Figure`]: a name, a title and a
 //! [`SkillDef`]).
 //!
 //! Per repetition r (seed `s_r = splitmix64(seed + r)`, which seeds both the
@@ -179,32 +179,12 @@ pub fn run_with(
 ) -> anyhow::Result<BootstrapResult> {
     let test = (figure.skill.test_set)();
     let zero = zero_ffwd_mse(figure, &test, runners)?;
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let results = std::sync::Mutex::new(Vec::new());
-    std::thread::scope(|s| {
-        for _ in 0..threads.max(1) {
-            s.spawn(|| loop {
-                let rep = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                if rep >= config.reps {
-                    break;
-                }
-                let result = run_rep(figure, rep, config, &test, runners);
-                if let Ok(r) = &result {
-                    progress(r);
-                }
-                results
-                    .lock()
-                    .unwrap_or_else(std::sync::PoisonError::into_inner)
-                    .push(result);
-            });
-        }
-    });
-    let mut reps = results
-        .into_inner()
-        .unwrap_or_else(std::sync::PoisonError::into_inner)
-        .into_iter()
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    reps.sort_by_key(|r| r.rep);
+    let reps = super::pool::run_all(
+        config.reps,
+        threads,
+        &|rep| run_rep(figure, rep, config, &test, runners),
+        progress,
+    )?;
     Ok(BootstrapResult {
         figure: *figure,
         zero_ffwd_mse: zero,

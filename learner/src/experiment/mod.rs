@@ -2,6 +2,8 @@
 //!
 //! * [`bootstrap`] — the bootstrapping protocol of Fig. 7 and Fig. 9, for any
 //!   skill; [`fig7`] is its arm2 configuration, [`fig9`] its Affetto one;
+//! * [`fig8b`] — the ILC grid search on one Affetto task (window × gain);
+//! * [`pool`] — independent jobs on a few threads, results in order;
 //! * [`local`] — the in-process runner: the one place where the learner runs
 //!   robot models itself (through `skillmem-robots`: plants, controllers and
 //!   the job builder, no processes), so experiments need no edges. The
@@ -9,5 +11,7 @@
 
 pub mod bootstrap;
 pub mod fig7;
+pub mod fig8b;
 pub mod fig9;
 pub mod local;
+pub mod pool;

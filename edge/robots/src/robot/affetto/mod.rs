@@ -29,7 +29,7 @@ pub use hardware::AffettoHardware;
 pub use station::{AffettoSetup, AffettoStation, Homing, StationPlant};
 
 use skillmem_shared::signal::Signal;
-use skillmem_shared::task::{Task, TaskAxis, TaskSpace};
+use skillmem_shared::task::{Task, TaskSpace};
 
 use self::ik::{Ik, IkConfig};
 use self::path::PathParams;
@@ -81,14 +81,9 @@ impl AffettoRobot {
     /// τ = `[shape, duration_s]`.
     #[must_use]
     pub fn task_space() -> TaskSpace {
-        let axis = |name: &str, low, high| TaskAxis {
-            name: name.into(),
-            low,
-            high,
-        };
-        TaskSpace::new(vec![
-            axis("shape", 0.0, 1.0),
-            axis("duration_s", MIN_DURATION_S, MAX_DURATION_S),
+        TaskSpace::from_bounds(&[
+            ("shape", 0.0, 1.0),
+            ("duration_s", MIN_DURATION_S, MAX_DURATION_S),
         ])
         .unwrap_or_else(|_| unreachable!("constant task space is valid"))
     }

@@ -21,7 +21,7 @@ use std::borrow::Cow;
 use serde::{Deserialize, Serialize};
 use skillmem_shared::rollout::RolloutRecord;
 use skillmem_shared::signal::Signal;
-use skillmem_shared::task::{Task, TaskAxis, TaskSpace};
+use skillmem_shared::task::{Task, TaskSpace};
 
 use super::shapes::{min_jerk, ShapeFamily};
 use super::{Robot, RobotError};
@@ -93,13 +93,8 @@ impl Arm2Robot {
     /// τ = `[shape, load_kg]` with shape ∈ [0, 1] and load ∈ [0, 2] kg.
     #[must_use]
     pub fn task_space() -> TaskSpace {
-        let axis = |name: &str, low, high| TaskAxis {
-            name: name.into(),
-            low,
-            high,
-        };
         // Both axes have valid, finite bounds.
-        TaskSpace::new(vec![axis("shape", 0.0, 1.0), axis("load_kg", 0.0, 2.0)])
+        TaskSpace::from_bounds(&[("shape", 0.0, 1.0), ("load_kg", 0.0, 2.0)])
             .unwrap_or_else(|_| unreachable!("constant task space is valid"))
     }
 

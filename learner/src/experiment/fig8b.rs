@@ -1,0 +1,172 @@
+//! Fig. 8b: grid search of the ILC's Gaussian window × gain factor on one
+//! Affetto task (paper §III-B).
+//!
+//! For every cell (window w control steps, factor f): ILC alone from zero
+//! feed-forward on τ = (shape #i, T), gains `k_P = f × 8 kPa/%` on every
+//! joint (the paper's base gain; the default factor 0.75 gives 6 kPa/%),
+//! `k_D = 0`, the skill's stop rule, and one delay for the whole grid — the
+//! skill's probe, measured once before the grid. Outputs in `--out`:
+//!
+//! * `fig8b.csv` — `window,gain_factor,final_mse,rollouts,diverged`:
+//!   `final_mse` the best rollout's MSE (%², what ILC keeps), `rollouts` how
+//!   many it ran, `diverged` whether the error ever grew past twice the best
+//!   (the divergence guard halved the gains);
+//! * `fig8b.md` — the grid as a table of `final_mse / PIDF-only` and the
+//!   choice of defaults it supports.
+//!
+//! Cells run in parallel threads, each with its own in-process runner.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::Context;
+use skillmem_robots::robot::affetto::AffettoRobot;
+use skillmem_shared::task::Task;
+
+use super::local::LocalRunner;
+use crate::skill::Skill;
+use crate::skills::affetto::affetto_spec;
+
+/// The paper's base ILC gain on Affetto, kPa per % of range.
+pub const BASE_GAIN_KPA_PER_PCT: f64 = 8.0;
+
+/// The grid.
+#[derive(Clone, Debug)]
+pub struct Fig8bConfig {
+    /// The task: shape s and duration T, s.
+    pub task: Task,
+    /// Gaussian windows, control steps.
+    pub windows: Vec<usize>,
+    /// Gain factors (× [`BASE_GAIN_KPA_PER_PCT`]).
+    pub factors: Vec<f64>,
+}
+
+/// One cell's result.
+#[derive(Clone, Copy, Debug)]
+pub struct Cell {
+    /// Window, control steps.
+    pub window: usize,
+    /// Gain factor.
+    pub factor: f64,
+    /// Best MSE, %².
+    pub final_mse: f64,
+    /// PIDF-only MSE of the task (the first rollout), %².
+    pub zero_mse: f64,
+    /// Rollouts.
+    pub rollouts: usize,
+    /// The divergence guard fired.
+    pub diverged: bool,
+}
+
+/// Runs the grid on `threads` threads; `progress` is called as cells end.
+pub fn run(
+    config: &Fig8bConfig,
+    threads: usize,
+    progress: &(dyn Fn(&Cell) + Sync),
+) -> anyhow::Result<(f64, Vec<Cell>)> {
+    // One delay for the whole grid: the skill's probe.
+    let spec = affetto_spec(0);
+    let mut probe_runner = LocalRunner::new(AffettoRobot::default(), spec.dmp.clone());
+    let mut probe = Skill::new(spec.clone())?;
+    let delay = probe
+        .probe_delay(&mut probe_runner)?
+        .context("the delay probe found no response")?;
+    let grid: Vec<(usize, f64)> = config
+        .windows
+        .iter()
+        .flat_map(|&w| config.factors.iter().map(move |&f| (w, f)))
+        .collect();
+    // In grid order (window-major), whatever the thread count.
+    let cells = super::pool::run_all(
+        grid.len(),
+        threads,
+        &|i| {
+            let (window, factor) = grid[i];
+            let mut spec = spec.clone();
+            spec.ilc.window = window;
+            spec.ilc.gains.kp = vec![factor * BASE_GAIN_KPA_PER_PCT; spec.dof];
+            spec.ilc.fixed_delay_s = Some(delay.seconds);
+            let mut runner = LocalRunner::new(AffettoRobot::default(), spec.dmp.clone());
+            let mut skill = Skill::new(spec)?;
+            let out = skill.optimize(&mut runner, &config.task)?;
+            Ok(Cell {
+                window,
+                factor,
+                final_mse: out.best_mse(),
+                zero_mse: out.mse[0],
+                rollouts: out.rollouts(),
+                diverged: out.gain_halvings > 0,
+            })
+        },
+        progress,
+    )?;
+    Ok((delay.seconds, cells))
+}
+
+/// Writes `fig8b.csv` and `fig8b.md` into `dir`; returns the summary.
+pub fn write(
+    config: &Fig8bConfig,
+    delay_s: f64,
+    cells: &[Cell],
+    dir: &Path,
+) -> anyhow::Result<String> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let mut csv = String::from("window,gain_factor,final_mse,rollouts,diverged\n");
+    for c in cells {
+        writeln!(
+            csv,
+            "{},{},{:e},{},{}",
+            c.window, c.factor, c.final_mse, c.rollouts, c.diverged
+        )?;
+    }
+    std::fs::write(dir.join("fig8b.csv"), csv).context("cannot write fig8b.csv")?;
+    let mut s = String::new();
+    writeln!(
+        s,
+        "# Fig. 8b — ILC window × gain factor, Affetto shape s = {:.4}, T = {} s\n",
+        config.task.0[0], config.task.0[1]
+    )?;
+    writeln!(
+        s,
+        "ILC alone from zero feed-forward; k_P = factor × {BASE_GAIN_KPA_PER_PCT} kPa/% per joint, k_D = 0; delay {:.0} ms (the skill's probe) for every cell. Cells: best MSE / PIDF-only MSE (rollouts; * = the divergence guard fired).\n",
+        delay_s * 1e3
+    )?;
+    write!(s, "| window \\ factor |")?;
+    for f in &config.factors {
+        write!(s, " {f} |")?;
+    }
+    writeln!(s)?;
+    writeln!(s, "|---|{}", "---|".repeat(config.factors.len()))?;
+    for &w in &config.windows {
+        write!(s, "| {w} |")?;
+        for &f in &config.factors {
+            match cells.iter().find(|c| c.window == w && c.factor == f) {
+                Some(c) => write!(
+                    s,
+                    " {:.4} ({}{}) |",
+                    c.final_mse / c.zero_mse,
+                    c.rollouts,
+                    if c.diverged { "*" } else { "" }
+                )?,
+                None => write!(s, " – |")?,
+            }
+        }
+        writeln!(s)?;
+    }
+    if let Some(best) = cells
+        .iter()
+        .filter(|c| !c.diverged)
+        .min_by(|a, b| a.final_mse.total_cmp(&b.final_mse))
+    {
+        writeln!(
+            s,
+            "\nLowest error without divergence: window {}, factor {} ({:.4} × PIDF-only in {} rollouts).",
+            best.window,
+            best.factor,
+            best.final_mse / best.zero_mse,
+            best.rollouts
+        )?;
+    }
+    std::fs::write(dir.join("fig8b.md"), &s).context("cannot write fig8b.md")?;
+    Ok(s)
+}
