@@ -12,6 +12,17 @@
 //! listen = "127.0.0.1:50000"   # sensor packets arrive here
 //! sensor_timeout_ms = 200      # silence → valves vented, rollout failed
 //!
+//! [affetto]              # plant = "affetto" or "affetto-udp"
+//! control_hz = 30        # the PIDF's rate
+//!
+//! [pidf]                 # Affetto's PIDF, per joint (6 values each; defaults below)
+//! kp = [3, 3, 3, 3, 3, 3]        # kPa per %
+//! kd = [0.4, 0.4, 0.4, 0.4, 0.4, 0.4]
+//! ki = [0.05, 0.05, 0.05, 0.05, 0.05, 0.05]
+//! kf = [0.25, 0.25, 0.25, 0.25, 0.25, 0.25]
+//! stiff_kpa = [300, 300, 300, 300, 300, 300]
+//! i_limit_kpa = [200, 200, 200, 200, 200, 200]
+//!
 //! [realtime]             # only used with pacing = "realtime"
 //! priority = 80          # SCHED_FIFO priority, 1–99
 //! lock_memory = true     # mlockall
@@ -34,6 +45,7 @@ use skillmem_transport::ZenohConfig;
 
 use crate::rt::pacing::Pacing;
 
+use skillmem_robots::control::pidf::PidfGains;
 pub use skillmem_robots::kind::{PlantKind, PlantSettings};
 use skillmem_robots::plant::affetto::udp::UdpSettings;
 pub use skillmem_shared::config::ConfigError;
@@ -76,6 +88,27 @@ impl Default for RealtimeConfig {
     }
 }
 
+/// `[affetto]` as written.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AffettoSection {
+    /// The PIDF's rate, Hz.
+    #[serde(default = "default_control_hz")]
+    pub control_hz: f64,
+}
+
+impl Default for AffettoSection {
+    fn default() -> Self {
+        Self {
+            control_hz: default_control_hz(),
+        }
+    }
+}
+
+fn default_control_hz() -> f64 {
+    30.0
+}
+
 /// The file as written.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -88,6 +121,12 @@ pub struct RawEdgeConfig {
     /// `[affetto_udp]`.
     #[serde(default)]
     pub affetto_udp: UdpSettings,
+    /// `[affetto]`.
+    #[serde(default)]
+    pub affetto: AffettoSection,
+    /// `[pidf]`.
+    #[serde(default)]
+    pub pidf: PidfGains,
     /// `[zenoh]`.
     pub zenoh: ZenohConfig,
 }
@@ -136,6 +175,19 @@ impl EdgeConfig {
             .unwrap_or(raw.edge.plant.default_skill());
         let skill =
             NodeId::new(skill).map_err(|e| field_error(path, "edge.skill", e.to_string()))?;
+        let plant_settings = PlantSettings {
+            affetto_udp: raw.affetto_udp,
+            pidf: raw.pidf,
+            control_hz: raw.affetto.control_hz,
+        };
+        if let Err(e) = plant_settings.affetto() {
+            let field = if e.to_string().contains("control_hz") {
+                "affetto.control_hz"
+            } else {
+                "pidf"
+            };
+            return Err(field_error(path, field, e.to_string()));
+        }
         if !(1..=99).contains(&raw.realtime.priority) {
             return Err(field_error(
                 path,
@@ -149,9 +201,7 @@ impl EdgeConfig {
             plant: raw.edge.plant,
             pacing: raw.edge.pacing,
             realtime: raw.realtime,
-            plant_settings: PlantSettings {
-                affetto_udp: raw.affetto_udp,
-            },
+            plant_settings,
             zenoh: raw.zenoh,
         })
     }
@@ -193,6 +243,18 @@ mod tests {
         )
         .expect_err("prio");
         assert!(e.to_string().contains("realtime.priority"), "{e}");
+        let e = EdgeConfig::from_toml(
+            "[edge]\nid = \"e\"\nplant = \"affetto\"\n[pidf]\nkp = [3, 3, nan, 3, 3, 3]\n[zenoh]\n",
+            "x.toml",
+        )
+        .expect_err("NaN gain");
+        assert!(e.to_string().contains("pidf"), "{e}");
+        let e = EdgeConfig::from_toml(
+            "[edge]\nid = \"e\"\nplant = \"affetto\"\n[affetto]\ncontrol_hz = 0\n[zenoh]\n",
+            "x.toml",
+        )
+        .expect_err("rate");
+        assert!(e.to_string().contains("affetto.control_hz"), "{e}");
         let e = EdgeConfig::from_toml("[edge]\nid = \"e\"\nplant = \"arm9\"\n[zenoh]\n", "x.toml")
             .expect_err("plant");
         assert!(

@@ -9,18 +9,62 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
+use crate::control::pidf::PidfGains;
 use crate::plant::affetto::udp::UdpSettings;
 use crate::robot::affetto::{AffettoHardware, AffettoRobot};
 use crate::robot::arm2::Arm2Robot;
 use crate::robot::Robot;
 
 /// What a plant needs from the configuration beyond its name.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlantSettings {
     /// `affetto-udp`: the robot's address, ours, the sensor time-out.
     #[serde(default)]
     pub affetto_udp: UdpSettings,
+    /// `affetto`, `affetto-udp`: the PIDF's gains.
+    #[serde(default)]
+    pub pidf: PidfGains,
+    /// `affetto`, `affetto-udp`: the control rate, Hz (Affetto's library: 30).
+    #[serde(default = "default_control_hz")]
+    pub control_hz: f64,
+}
+
+fn default_control_hz() -> f64 {
+    30.0
+}
+
+impl Default for PlantSettings {
+    fn default() -> Self {
+        Self {
+            affetto_udp: UdpSettings::default(),
+            pidf: PidfGains::default(),
+            control_hz: default_control_hz(),
+        }
+    }
+}
+
+impl PlantSettings {
+    /// The Affetto robot model with these gains and this rate; an error
+    /// names what is wrong.
+    pub fn affetto(&self) -> Result<AffettoRobot, crate::robot::RobotError> {
+        if !(self.control_hz.is_finite() && (1.0..=1000.0).contains(&self.control_hz)) {
+            return Err(crate::robot::RobotError::Reference(format!(
+                "control_hz = {} is not in 1–1000",
+                self.control_hz
+            )));
+        }
+        self.pidf
+            .validate()
+            .map_err(|e| crate::robot::RobotError::Reference(format!("pidf: {e}")))?;
+        AffettoRobot::new(
+            crate::plant::affetto::AffettoParams {
+                control_period_s: 1.0 / self.control_hz,
+                ..Default::default()
+            },
+            self.pidf,
+        )
+    }
 }
 
 /// Code generic over the robot, called with the robot model of a
@@ -60,13 +104,21 @@ impl PlantKind {
     }
 
     /// Calls `visitor` with this plant's robot model (default parameters,
-    /// and `settings` where the plant needs them).
+    /// and `settings` where the plant needs them). Settings that
+    /// [`PlantSettings::affetto`] refuses fall back to the defaults; the edge's
+    /// configuration refuses them first, naming the field.
     pub fn visit<V: RobotVisitor>(self, settings: &PlantSettings, visitor: V) -> V::Output {
         match self {
             Self::Arm2 => visitor.visit(Arm2Robot::default()),
-            Self::Affetto => visitor.visit(AffettoRobot::default()),
+            Self::Affetto => visitor.visit(
+                settings
+                    .affetto()
+                    .unwrap_or_else(|_| AffettoRobot::default()),
+            ),
             Self::AffettoUdp => visitor.visit(AffettoHardware {
-                model: AffettoRobot::default(),
+                model: settings
+                    .affetto()
+                    .unwrap_or_else(|_| AffettoRobot::default()),
                 udp: settings.affetto_udp,
             }),
         }
