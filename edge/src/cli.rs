@@ -38,7 +38,7 @@ pub struct RunArgs {
     /// Skill name [default: the plant's].
     #[arg(long)]
     pub skill: Option<NodeId>,
-    /// Pacing [default: max, or the file's].
+    /// Pacing [default: the file's, else realtime for affetto-udp and max for simulated plants].
     #[arg(long, value_enum)]
     pub pacing: Option<PacingArg>,
     /// affetto-udp: the robot's address [default: 127.0.0.1:50010, or the file's].
@@ -101,6 +101,15 @@ impl RunArgs {
                 PacingArg::Max => Pacing::Max,
             };
         }
+        match self.pacing {
+            Some(_) => {}
+            // A robot behind a network defaults to the wall clock.
+            None if self.config.is_none() && cfg.plant.is_hardware() => {
+                cfg.pacing = Pacing::Realtime
+            }
+            None => {}
+        }
+        crate::config::check_pacing(cfg.plant, cfg.pacing).map_err(anyhow::Error::msg)?;
         if !self.listen.is_empty() {
             cfg.zenoh.listen = self.listen;
         }

@@ -62,9 +62,9 @@ pub struct RawEdge {
     /// Plant.
     #[serde(default = "default_plant")]
     pub plant: PlantKind,
-    /// Pacing.
-    #[serde(default = "default_pacing")]
-    pub pacing: Pacing,
+    /// Pacing (default: realtime for a robot behind a network, else max).
+    #[serde(default)]
+    pub pacing: Option<Pacing>,
 }
 
 /// `[realtime]` as written.
@@ -134,14 +134,23 @@ pub struct RawEdgeConfig {
 fn default_plant() -> PlantKind {
     PlantKind::Arm2
 }
-fn default_pacing() -> Pacing {
-    Pacing::Max
-}
 fn default_priority() -> u8 {
     80
 }
 fn default_true() -> bool {
     true
+}
+
+/// A robot behind a network is paced by the wall clock: `max` pacing would
+/// send it commands back to back.
+pub fn check_pacing(plant: PlantKind, pacing: Pacing) -> Result<(), String> {
+    if plant.is_hardware() && pacing == Pacing::Max {
+        Err(format!(
+            "plant {plant} is a robot: pacing must be \"realtime\" (\"max\" would send it commands back to back)"
+        ))
+    } else {
+        Ok(())
+    }
 }
 
 /// A validated edge configuration.
@@ -175,6 +184,12 @@ impl EdgeConfig {
             .unwrap_or(raw.edge.plant.default_skill());
         let skill =
             NodeId::new(skill).map_err(|e| field_error(path, "edge.skill", e.to_string()))?;
+        let pacing = raw.edge.pacing.unwrap_or(if raw.edge.plant.is_hardware() {
+            Pacing::Realtime
+        } else {
+            Pacing::Max
+        });
+        check_pacing(raw.edge.plant, pacing).map_err(|m| field_error(path, "edge.pacing", m))?;
         let plant_settings = PlantSettings {
             affetto_udp: raw.affetto_udp,
             pidf: raw.pidf,
@@ -199,7 +214,7 @@ impl EdgeConfig {
             id,
             skill,
             plant: raw.edge.plant,
-            pacing: raw.edge.pacing,
+            pacing,
             realtime: raw.realtime,
             plant_settings,
             zenoh: raw.zenoh,
@@ -255,6 +270,18 @@ mod tests {
         )
         .expect_err("rate");
         assert!(e.to_string().contains("affetto.control_hz"), "{e}");
+        let e = EdgeConfig::from_toml(
+            "[edge]\nid = \"e\"\nplant = \"affetto-udp\"\npacing = \"max\"\n[zenoh]\n",
+            "x.toml",
+        )
+        .expect_err("max pacing of a robot");
+        assert!(e.to_string().contains("edge.pacing"), "{e}");
+        let c = EdgeConfig::from_toml(
+            "[edge]\nid = \"e\"\nplant = \"affetto-udp\"\n[zenoh]\n",
+            "x.toml",
+        )
+        .expect("valid");
+        assert_eq!(c.pacing, Pacing::Realtime);
         let e = EdgeConfig::from_toml("[edge]\nid = \"e\"\nplant = \"arm9\"\n[zenoh]\n", "x.toml")
             .expect_err("plant");
         assert!(

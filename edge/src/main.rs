@@ -14,9 +14,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context;
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
 use skillmem_edge::cli::{run_edge, RunArgs};
 use skillmem_edge::config::ConfigError;
+use skillmem_robots::kind::PlantKind;
 use skillmem_robots::plant::arm2::Arm2Params;
 use skillmem_robots::simulate::{check_load, read_torques, replay, write_states, SimulateError};
 
@@ -29,12 +30,6 @@ use skillmem_robots::simulate::{check_load, read_torques, replay, write_states, 
 struct Cli {
     #[command(subcommand)]
     command: Command,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum PlantKind {
-    /// The compliant 2-DOF planar arm (DESIGN.md §4).
-    Arm2,
 }
 
 #[derive(Subcommand)]
@@ -61,8 +56,8 @@ enum Command {
     /// `t,q_a1,q_p1,q_a2,q_p2` (rad), one row per input row: the state after
     /// applying it. Input errors exit with code 2, naming the line.
     Simulate {
-        /// Plant model.
-        #[arg(long, value_enum, default_value = "arm2")]
+        /// Plant model (arm2: the only one with a torque replay).
+        #[arg(long, default_value = "arm2")]
         plant: PlantKind,
         /// Point load at the tip, kg.
         #[arg(long, default_value_t = 0.0)]
@@ -108,11 +103,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::AffettoSim(args) => skillmem_edge::affetto_sim::run(&args),
         Command::Simulate {
-            plant: PlantKind::Arm2,
+            plant,
             load,
             torques,
             out,
         } => {
+            anyhow::ensure!(
+                plant == PlantKind::Arm2,
+                "simulate replays torques through arm2 only, not {plant}"
+            );
             check_load(load)?;
             let params = Arm2Params::with_load(load);
             let file = File::open(&torques)

@@ -4,8 +4,11 @@
 //!   ([`skillmem_learner::demo`]);
 //! * `serve` / `train` — the learner service, without or with a training
 //!   session ([`skillmem_learner::service`]);
-//! * `experiment fig7` — the paper's Fig. 7, in process or over K edges
-//!   ([`skillmem_learner::experiment::bootstrap`]);
+//! * `experiment fig7|fig9|fig8b` — the paper's Fig. 7 (arm2) and Fig. 9
+//!   (Affetto), in process or over K edges
+//!   ([`skillmem_learner::experiment::bootstrap`]), and the Fig. 8b grid
+//!   ([`skillmem_learner::experiment::fig8b`]);
+//! * `affetto-sim` (hidden) — the edge's simulated Affetto behind UDP;
 //! * `bench hop|rt` — benchmarks that need processes ([`bench`]);
 //! * `edge-worker` (hidden) — the edge's `run`, so that this binary can spawn
 //!   simulated edges.
@@ -156,7 +159,7 @@ struct ServiceArgs {
     /// Learner name.
     #[arg(long, default_value = "learner-1")]
     id: NodeId,
-    /// Skill to serve (arm2).
+    /// Skill to serve (arm2 or affetto).
     #[arg(long, default_value = "arm2")]
     skill: String,
     /// zenoh endpoint to listen on (repeatable).

@@ -6,6 +6,7 @@
 //! * tracking on the UDP path agrees with the in-process simulation (same
 //!   task, same plant seed) within 10 % MSE;
 //! * garbage sent to the edge's sensor port is counted and ignored;
+//! * an edge that starts before its robot waits with vented valves, no fault;
 //! * a silent robot sends the edge to its safe state within its time-out,
 //!   and the rollout fails saying so.
 
@@ -56,7 +57,6 @@ mod common;
 #[test]
 fn the_udp_path_tracks_like_the_simulation_and_goes_safe_when_the_robot_falls_silent() {
     let (zenoh_port, robot_port, sensor_port) = (17_560, 17_570, 17_571);
-    let sim = affetto_sim(robot_port, sensor_port);
     let node = Arc::new(Node::open(&ZenohConfig::loopback(zenoh_port, &[])).expect("zenoh opens"));
     let skill = NodeId::new("affetto").expect("valid");
     let link = EdgeLink::new(node.clone(), skill, Duration::from_secs(60)).expect("link");
@@ -78,6 +78,11 @@ fn the_udp_path_tracks_like_the_simulation_and_goes_safe_when_the_robot_falls_si
     let live = link.wait_for_edges(1, Duration::from_secs(60));
     assert_eq!(live.len(), 1, "edge alive: {live:?}");
     let edge = edges.ids()[0].clone();
+    // The edge came up before the robot: it vents and waits, no fault.
+    std::thread::sleep(Duration::from_millis(400));
+    let s = common::wait_status(&node, "affetto", &edge, |_| true).expect("status");
+    assert_eq!((s.faults, s.state.as_str()), (0, "idle"), "{s:?}");
+    let sim = affetto_sim(robot_port, sensor_port);
 
     // Tracking, PIDF alone, the same task both ways; the first rollout of
     // each brings the arm from where it was (fallen over UDP, at rest in
@@ -129,8 +134,9 @@ fn the_udp_path_tracks_like_the_simulation_and_goes_safe_when_the_robot_falls_si
     let took = started.elapsed();
     let text = format!("{:?}", err.0);
     assert!(text.contains("no sensor data"), "{text}");
+    // Within the time-out, plus the report's way back.
     assert!(
-        took < Duration::from_millis(200 + 500),
+        took < Duration::from_millis(200 + 100),
         "failed after {took:?}"
     );
     let s =

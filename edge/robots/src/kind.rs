@@ -48,9 +48,11 @@ impl PlantSettings {
     /// The Affetto robot model with these gains and this rate; an error
     /// names what is wrong.
     pub fn affetto(&self) -> Result<AffettoRobot, crate::robot::RobotError> {
-        if !(self.control_hz.is_finite() && (1.0..=1000.0).contains(&self.control_hz)) {
+        // The skill's DMP (k_s = 400) decodes stably while √k_s·Δ < 1, i.e.
+        // above 20 Hz.
+        if !(self.control_hz.is_finite() && (20.0..=1000.0).contains(&self.control_hz)) {
             return Err(crate::robot::RobotError::Reference(format!(
-                "control_hz = {} is not in 1–1000",
+                "control_hz = {} is not in 20–1000 (below 20 Hz the skill's DMP decode is unstable)",
                 self.control_hz
             )));
         }
@@ -122,6 +124,13 @@ impl PlantKind {
                 udp: settings.affetto_udp,
             }),
         }
+    }
+
+    /// True for a plant that is a real robot (or its stand-in) behind a
+    /// network: it must be paced by the wall clock.
+    #[must_use]
+    pub fn is_hardware(self) -> bool {
+        matches!(self, Self::AffettoUdp)
     }
 
     /// The skill this plant serves by default.

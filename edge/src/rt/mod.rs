@@ -9,7 +9,7 @@
 //!  histograms, status    ◄───samples (SPSC)───  (period error, tick time) per tick
 //! ```
 //!
-//! The tick ([`crate::rollout::RolloutRun::tick`]) does not allocate, lock, log
+//! The tick ([`skillmem_robots::rollout::RolloutRun::tick`]) does not allocate, lock, log
 //! or await: jobs arrive fully built and go back whole (their memory is freed
 //! on the comms side), timing samples go into a wait-free ring that drops
 //! (and counts) when full. New parameters take effect only when a job is

@@ -56,7 +56,8 @@ pub struct BootstrapConfig {
     pub samples: usize,
     /// Master seed.
     pub seed: u64,
-    /// Overrides the skill's absolute MSE tolerance (rad²) when set.
+    /// Overrides the skill's absolute MSE tolerance (in the skill's unit: rad²
+    /// for arm2, %² for Affetto) when set.
     pub tolerance_mse: Option<f64>,
 }
 
@@ -225,7 +226,12 @@ pub fn mean_rollouts(result: &BootstrapResult, from: usize, to: usize) -> f64 {
     let v: Vec<f64> = result
         .reps
         .iter()
-        .flat_map(|r| r.tasks.iter().skip(from - 1).take(to + 1 - from))
+        .flat_map(|r| {
+            r.tasks
+                .iter()
+                .skip(from.saturating_sub(1))
+                .take((to + 1).saturating_sub(from.max(1)))
+        })
         .map(|t| t.rollouts as f64)
         .collect();
     mean(&v)

@@ -7,9 +7,10 @@
 //! [`PlantCounters::malformed`] and skipped) just before the controller
 //! reads it, and [`Plant::step`] quantises the 12 valve commands (kPa →
 //! 0–255) and sends one command packet to the robot. The control loop's
-//! realtime pacing gives the 30 Hz; the step itself never blocks. When no
-//! sensor packet has arrived for [`UdpSettings::sensor_timeout_ms`] the step
-//! fails with [`PlantFault::SensorTimeout`] and the loop sends the plant to
+//! realtime pacing gives the 30 Hz; the step itself never blocks. When the
+//! silence would pass [`UdpSettings::sensor_timeout_ms`] before the next tick
+//! (silence + one period ≥ time-out; the silence counts from the bind), the
+//! refresh fails with [`PlantFault::SensorTimeout`] and the loop sends the plant to
 //! its safe state ([`Plant::safe`]: every valve vented, code 0). Nothing here
 //! allocates after [`AffettoUdp::bind`].
 
@@ -174,9 +175,11 @@ impl Plant for AffettoUdp {
 
     fn refresh(&mut self) -> Result<(), PlantFault> {
         self.drain();
-        let silent = self.last_packet.elapsed();
-        let ms = u32::try_from(silent.as_millis()).unwrap_or(u32::MAX);
-        if ms > self.settings.sensor_timeout_ms {
+        // The time-out holds to the tick: a silence that would pass it before
+        // the next tick ends the rollout now.
+        let silent = self.last_packet.elapsed().as_secs_f64();
+        let ms = (silent * 1e3) as u32;
+        if ((silent + self.period_s) * 1e3) as u32 >= self.settings.sensor_timeout_ms {
             self.counters.timeouts.fetch_add(1, Ordering::Relaxed);
             return Err(PlantFault::SensorTimeout { ms });
         }
@@ -204,5 +207,9 @@ impl crate::robot::affetto::StationPlant for AffettoUdp {
 
     fn counters(&self) -> Option<Arc<PlantCounters>> {
         Some(self.counters.clone())
+    }
+
+    fn has_reported(&self) -> bool {
+        self.counters.packets.load(Ordering::Relaxed) > 0
     }
 }

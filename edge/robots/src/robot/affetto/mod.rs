@@ -49,10 +49,10 @@ pub const MAX_DURATION_S: f64 = 26.6;
 /// The simulated Affetto arm with its PIDF and task family.
 #[derive(Clone, Debug)]
 pub struct AffettoRobot {
-    /// Plant parameters (chain, pneumatics, sensors, rates, seed).
-    pub plant: AffettoParams,
-    /// PIDF gains.
-    pub gains: PidfGains,
+    /// Plant parameters (chain, pneumatics, sensors, rates, seed), validated.
+    plant: AffettoParams,
+    /// PIDF gains, validated.
+    gains: PidfGains,
     /// Where the hand's paths lie and the rests around them.
     pub path: PathParams,
     /// Homing before each rollout.
@@ -68,6 +68,9 @@ impl AffettoRobot {
         let chain = Chain::new(plant.chain.clone()).map_err(|e| bad(&e))?;
         let limits = JointLimits::new(plant.chain.lower_limit_rad, plant.chain.upper_limit_rad)
             .map_err(|e| bad(&e))?;
+        // What `station` builds must build: check it here, once.
+        AffettoSim::new(plant.clone()).map_err(|e| bad(&e))?;
+        PidfController::new(gains, plant.control_period_s).map_err(|e| bad(&e))?;
         Ok(Self {
             ik: Ik::new(chain, IkConfig::default()),
             limits,
@@ -93,6 +96,18 @@ impl AffettoRobot {
     pub fn samples_for(&self, t_s: f64) -> usize {
         let total = t_s + 2.0 * self.path.rest_duration_s;
         (total / self.plant.control_period_s).round() as usize
+    }
+
+    /// The plant parameters.
+    #[must_use]
+    pub fn params(&self) -> &AffettoParams {
+        &self.plant
+    }
+
+    /// The PIDF gains.
+    #[must_use]
+    pub fn gains(&self) -> &PidfGains {
+        &self.gains
     }
 
     /// Joint limits and the % mapping.

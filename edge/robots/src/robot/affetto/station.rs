@@ -8,7 +8,9 @@
 //! reset between rollouts (its integrator keeps holding the arm against
 //! gravity, as on the robot), only when the station is made. The record's stats report the
 //! homing ticks and the RMS error left at its end. Between rollouts the PIDF
-//! holds the last pose; `safe` vents every chamber.
+//! holds the last pose — or, before the plant has reported any (a robot that
+//! is not up yet), keeps every valve vented and then holds where it first
+//! reports; `safe` vents every chamber.
 
 use serde::{Deserialize, Serialize};
 
@@ -62,6 +64,8 @@ pub struct AffettoStation<P: Plant = AffettoSim> {
     from: [f64; NJ],
     to: [f64; NJ],
     hold: [f64; NJ],
+    /// False until the plant has reported a pose to hold.
+    hold_valid: bool,
     sensed: Sensed,
     q_ref: [f64; NJ],
     qd_ref: [f64; NJ],
@@ -82,6 +86,11 @@ pub trait StationPlant {
     fn counters(&self) -> Option<std::sync::Arc<crate::plant::PlantCounters>> {
         None
     }
+    /// True once the plant has reported where it is (a network driver:
+    /// after its first sensor packet; a simulator: always).
+    fn has_reported(&self) -> bool {
+        true
+    }
 }
 
 impl StationPlant for AffettoSim {
@@ -101,6 +110,7 @@ impl<P: Plant + StationPlant> AffettoStation<P> {
         plant.sense(&mut sensed);
         let mut hold = [0.0; NJ];
         hold.copy_from_slice(&sensed.q);
+        let hold_valid = plant.has_reported();
         Self {
             plant,
             pidf,
@@ -111,6 +121,7 @@ impl<P: Plant + StationPlant> AffettoStation<P> {
             from: hold,
             to: hold,
             hold,
+            hold_valid,
             sensed,
             q_ref: [0.0; NJ],
             qd_ref: [0.0; NJ],
@@ -193,6 +204,7 @@ impl<P: Plant + StationPlant + Send + 'static> Station for AffettoStation<P> {
                 if run.is_done() {
                     self.plant.sense(&mut self.sensed);
                     self.hold.copy_from_slice(&self.sensed.q);
+                    self.hold_valid = true;
                 }
                 Ok(more)
             }
@@ -200,6 +212,19 @@ impl<P: Plant + StationPlant + Send + 'static> Station for AffettoStation<P> {
     }
 
     fn hold(&mut self) -> Result<(), PlantFault> {
+        if !self.hold_valid {
+            // Nothing reported yet (a robot that is not up): keep the valves
+            // vented rather than pull towards a pose it may not be in; once
+            // it reports, hold where it is.
+            self.plant.safe();
+            if !self.plant.has_reported() {
+                return Ok(());
+            }
+            self.plant.sense(&mut self.sensed);
+            self.hold.copy_from_slice(&self.sensed.q);
+            self.hold_valid = true;
+            self.pidf.reset(&[]);
+        }
         self.q_ref = self.hold;
         self.qd_ref = [0.0; NJ];
         self.track()
