@@ -1,6 +1,8 @@
 //! The control thread's work allocates nothing: a counting global allocator
 //! counts allocations made by this thread while the control loop takes a job,
-//! runs every tick of a whole rollout (for each robot), and hands the job back.
+//! runs every tick of a whole rollout (arm2, the simulated Affetto with its
+//! homing, Affetto over UDP with a packet before every tick), and hands the
+//! job back.
 
 // A counting GlobalAlloc is unsafe to implement.
 #![allow(unsafe_code)]
@@ -97,5 +99,64 @@ fn a_whole_affetto_rollout_with_homing_allocates_nothing() {
     // Homing (2.5 s at 30 Hz) and the rollout's own ticks.
     assert_eq!(ticks, 75 + samples);
     assert_eq!(recorded, samples);
+    assert_eq!(allocations, 0, "{allocations} allocations in {ticks} ticks");
+}
+
+#[test]
+fn the_affetto_udp_driver_allocates_nothing_per_tick() {
+    use skillmem_robots::plant::affetto::udp::UdpSettings;
+    use skillmem_robots::plant::affetto::wire::{format_sensor, MAX_SENSOR_BYTES};
+    use skillmem_robots::robot::affetto::AffettoHardware;
+    use std::net::UdpSocket;
+
+    let robot_socket = UdpSocket::bind("127.0.0.1:17590").expect("robot socket");
+    robot_socket.set_nonblocking(true).expect("non-blocking");
+    let robot = AffettoHardware {
+        model: AffettoRobot::default(),
+        udp: UdpSettings {
+            robot: "127.0.0.1:17590".parse().expect("addr"),
+            listen: "127.0.0.1:17591".parse().expect("addr"),
+            sensor_timeout_ms: 60_000,
+        },
+    };
+    let task = Task(vec![0.4, 1.6]);
+    let dmp = DmpConfig::default();
+    let mut builder = JobBuilder::new(robot.clone());
+    let prepared = builder
+        .build(&task, &Theta::zeros(6, dmp.params_per_dof()), &dmp)
+        .expect("valid job");
+    let (rt, mut comms) = link::<<AffettoHardware as Robot>::Setup>(8192);
+    let mut control = ControlLoop::new(robot.station(), rt);
+    let job = Job {
+        tag: JobTag::Command(RolloutId { session: 1, seq: 1 }),
+        setup: prepared.setup,
+        run: prepared.run,
+        model_version: 0,
+        fault: None,
+    };
+    assert!(comms.jobs.push(job).is_ok());
+    // A sensor packet before every tick (the stand-in robot's part, not counted).
+    let mut packet = [0u8; MAX_SENSOR_BYTES];
+    let values: [f64; 18] = std::array::from_fn(|i| if i % 3 == 0 { 50.0 } else { 300.0 });
+    let n = format_sensor(&values, &mut packet);
+    let (mut ticks, mut allocations) = (0u64, 0u64);
+    loop {
+        robot_socket
+            .send_to(&packet[..n], "127.0.0.1:17591")
+            .expect("send");
+        let before = count();
+        let step = control.step();
+        allocations += count() - before;
+        if step != Step::Played {
+            break;
+        }
+        ticks += 1;
+        // Drain what the driver sent (commands), outside the count.
+        let mut buf = [0u8; 256];
+        while robot_socket.recv_from(&mut buf).is_ok() {}
+    }
+    let back = comms.done.pop().expect("finished job");
+    assert!(back.fault.is_none(), "{:?}", back.fault);
+    assert!(ticks > 75, "{ticks} ticks");
     assert_eq!(allocations, 0, "{allocations} allocations in {ticks} ticks");
 }
