@@ -23,6 +23,24 @@ pub enum PacingArg {
     Max,
 }
 
+/// The arm2 PID's D term on the command line.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum DerivativeArg {
+    /// The drive's measured velocity: `−k_D q̇_a`.
+    Measurement,
+    /// The error's rate: `k_D (q̃̇ − q̇_a)`.
+    Error,
+}
+
+impl From<DerivativeArg> for skillmem_robots::control::pid::Derivative {
+    fn from(d: DerivativeArg) -> Self {
+        match d {
+            DerivativeArg::Measurement => Self::Measurement,
+            DerivativeArg::Error => Self::Error,
+        }
+    }
+}
+
 /// Arguments of `run`.
 #[derive(Args, Clone, Debug)]
 pub struct RunArgs {
@@ -41,6 +59,10 @@ pub struct RunArgs {
     /// Pacing [default: the file's, else realtime for affetto-udp and max for simulated plants].
     #[arg(long, value_enum)]
     pub pacing: Option<PacingArg>,
+    /// arm2: what the PID's D term differentiates, measurement (the drive's
+    /// velocity) or error (q̃̇ − q̇_a) [default: measurement, or the file's].
+    #[arg(long)]
+    pub derivative: Option<DerivativeArg>,
     /// affetto-udp: the robot's address [default: 127.0.0.1:50010, or the file's].
     #[arg(long)]
     pub robot: Option<std::net::SocketAddr>,
@@ -84,6 +106,9 @@ impl RunArgs {
         }
         if let Some(skill) = self.skill {
             cfg.skill = skill;
+        }
+        if let Some(d) = self.derivative {
+            cfg.plant_settings.derivative = d.into();
         }
         let udp = &mut cfg.plant_settings.affetto_udp;
         if let Some(a) = self.robot {

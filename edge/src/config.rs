@@ -12,6 +12,9 @@
 //! listen = "127.0.0.1:50000"   # sensor packets arrive here
 //! sensor_timeout_ms = 200      # silence → valves vented, rollout failed
 //!
+//! [arm2]                 # plant = "arm2"
+//! derivative = "measurement"   # D on the drive's velocity; "error": on q̃̇ − q̇_a
+//!
 //! [affetto]              # plant = "affetto" or "affetto-udp"
 //! control_hz = 30        # the PIDF's rate
 //!
@@ -45,6 +48,7 @@ use skillmem_transport::ZenohConfig;
 
 use crate::rt::pacing::Pacing;
 
+use skillmem_robots::control::pid::Derivative;
 use skillmem_robots::control::pidf::PidfGains;
 pub use skillmem_robots::kind::{PlantKind, PlantSettings};
 use skillmem_robots::plant::affetto::udp::UdpSettings;
@@ -88,6 +92,16 @@ impl Default for RealtimeConfig {
     }
 }
 
+/// `[arm2]` as written.
+#[derive(Clone, Copy, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Arm2Section {
+    /// What the PID's D term differentiates: `"measurement"` (the drive's
+    /// velocity, the default) or `"error"` (q̃̇ − q̇_a).
+    #[serde(default)]
+    pub derivative: Derivative,
+}
+
 /// `[affetto]` as written.
 #[derive(Clone, Copy, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -127,6 +141,9 @@ pub struct RawEdgeConfig {
     /// `[pidf]`.
     #[serde(default)]
     pub pidf: PidfGains,
+    /// `[arm2]`.
+    #[serde(default)]
+    pub arm2: Arm2Section,
     /// `[zenoh]`.
     pub zenoh: ZenohConfig,
 }
@@ -194,6 +211,7 @@ impl EdgeConfig {
             affetto_udp: raw.affetto_udp,
             pidf: raw.pidf,
             control_hz: raw.affetto.control_hz,
+            derivative: raw.arm2.derivative,
         };
         if let Err(e) = plant_settings.affetto() {
             let field = if e.to_string().contains("control_hz") {

@@ -10,10 +10,13 @@
 //! the tracking improves — the feed-forward removes the very lag it measures
 //! (363 → 132 → 33 → 0 ms over four iterations on the pneumatic prototype),
 //! the shift in the ILC update no longer matches the plant, and ILC stalls
-//! (DESIGN.md §3). On arm2 it is worse still: the PID-only error is dominated
-//! by the load's sag, not by lag, and the estimator returns 0 even without
-//! feed-forward, while the shift ILC needs is 4–10 control steps (80–200 ms,
-//! growing with the load; measured, see `ARCHITECTURE.md`).
+//! (DESIGN.md §3). On arm2 with the brief's PID (D on the drive's velocity)
+//! it returns 100–120 ms on a PID-only rollout, where the input → output
+//! delay is 80–160 ms, growing with the load, and fig7 with the delay fixed at
+//! 100 or 120 ms ends 1.5–8× worse than with the per-task input → output
+//! delay (`examples/arm2_delay.rs`, `ARCHITECTURE.md`). With the former PID
+//! (D on q̃̇ − q̇_a) it returned 0: the reference velocity acted as a
+//! velocity feed-forward inside the feedback and removed the lag.
 //!
 //! So the ILC uses the **input → output delay** ([`io_delay`]): the lag between
 //! the change of u_ffwd and the change of q from one rollout to the next. It

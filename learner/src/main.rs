@@ -35,7 +35,7 @@ use skillmem_learner::service::learner::LearnerService;
 use skillmem_learner::service::session::train;
 use skillmem_learner::service::spawn::{EdgeProcesses, EdgeProgram};
 use skillmem_learner::skills::{self, SkillDef};
-use skillmem_robots::kind::PlantKind;
+use skillmem_robots::kind::{PlantKind, PlantSettings};
 use skillmem_shared::msg::NodeId;
 use skillmem_shared::task::Task;
 use skillmem_transport::{Node, ZenohConfig};
@@ -192,6 +192,10 @@ struct BootstrapArgs {
     /// Plant model (fig7: arm2; fig9: affetto).
     #[arg(long)]
     plant: Option<PlantKind>,
+    /// arm2: what the PID's D term differentiates (measurement or error)
+    /// [default: measurement].
+    #[arg(long)]
+    derivative: Option<skillmem_edge::cli::DerivativeArg>,
     /// Repetitions (each with its own seed for task order and hidden weights).
     #[arg(long, default_value_t = 10)]
     reps: usize,
@@ -517,10 +521,18 @@ fn main() -> anyhow::Result<()> {
     }
 }
 
+fn derivative_name(d: skillmem_edge::cli::DerivativeArg) -> &'static str {
+    match d {
+        skillmem_edge::cli::DerivativeArg::Measurement => "measurement",
+        skillmem_edge::cli::DerivativeArg::Error => "error",
+    }
+}
+
 /// Runs a bootstrapping figure in process or over spawned edges and writes its reports.
 fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
     let BootstrapArgs {
         plant,
+        derivative,
         reps,
         samples,
         seed,
@@ -542,6 +554,10 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         );
     }
     anyhow::ensure!(reps > 0, "--reps must be at least 1");
+    let mut settings = PlantSettings::default();
+    if let Some(d) = derivative {
+        settings.derivative = d.into();
+    }
     let out = out.unwrap_or_else(|| PathBuf::from("out").join(figure.name));
     let threads = threads
         .unwrap_or_else(|| {
@@ -572,6 +588,10 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
             None => EdgeProgram::this_executable()?,
         }
         .with_plant(skill.plant);
+        let program = match derivative {
+            Some(d) => program.with_args(&["--derivative", derivative_name(d)]),
+            None => program,
+        };
         let procs = EdgeProcesses::spawn(&program, "edge-", edges, port + 1, port, "max")?;
         let live = link.wait_for_edges(edges, Duration::from_secs(60));
         anyhow::ensure!(
@@ -592,7 +612,7 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
                 dmp: dmp.clone(),
             })
         }),
-        None => bootstrap::in_process(figure),
+        None => bootstrap::in_process(figure, &settings),
     };
     let result = bootstrap::run_with(figure, &config, threads, factory.as_ref(), &|r| {
         let rollouts: usize = r.tasks.iter().map(|t| t.rollouts).sum();

@@ -1,10 +1,11 @@
 //! The learning core's acceptance figures (issue "learning core", Done when).
 //!
-//! * fig7 (3 repetitions × 15 samples, seed 1): `test_mse` at n = 0 equals
-//!   `zero_ffwd_mse` within 1 %; mean `test_mse` at n = 10 ≤ 0.15 × zero;
-//!   mean rollouts over n = 11..15 ≤ 0.6 × the mean over n = 1..3.
+//! * fig7 (3 repetitions × 15 samples, held-out seeds 11, 12, 13): `test_mse`
+//!   at n = 0 equals `zero_ffwd_mse` within 1 %; n = 10 ≤ 0.02 × zero;
+//!   rollouts over n = 11..15 ≤ 0.5 × over n = 1..3.
 //! * ILC alone on shape #50 at 1 kg reaches ≤ 0.01 × its zero-feed-forward MSE.
-//! * PID alone misses the path by ≥ 2 cm RMS at 2 kg.
+//! * PID alone (D on the drive's velocity) misses #50 at 1 kg by ≥ 28 mm RMS.
+//! * fig9 and ILC alone on Affetto (issue 8).
 
 use skillmem_learner::experiment::bootstrap::{self, BootstrapConfig};
 use skillmem_learner::experiment::fig7::FIG7;
@@ -18,36 +19,39 @@ use skillmem_robots::robot::arm2::Arm2Robot;
 use skillmem_robots::robot::shapes::ShapeFamily;
 use skillmem_shared::task::Task;
 
+/// fig7 on seeds never used to choose a setting (the delay method, gains,
+/// window and tolerance were chosen on seeds 1 and 7): n = 10 ≤ 0.02 × zero,
+/// rollouts n = 11..15 ≤ 0.5 × n = 1..3 (issue 9), with the brief's PID law.
 #[test]
-fn fig7_shows_the_bootstrapping_effect() {
-    let config = BootstrapConfig {
-        reps: 3,
-        samples: 15,
-        seed: 1,
-        tolerance_mse: None,
-    };
-    let result = bootstrap::run(&FIG7, &config, 2, &|_| {}).expect("experiment runs");
-    let means = bootstrap::means(&result);
-    let zero = result.zero_ffwd_mse;
-    assert!(
-        (means[0].0 / zero - 1.0).abs() < 0.01,
-        "n = 0: {} vs {zero}",
-        means[0].0
-    );
-    assert!(
-        means[10].0 <= 0.15 * zero,
-        "n = 10: {} = {:.4} × zero",
-        means[10].0,
-        means[10].0 / zero
-    );
-    let early = bootstrap::mean_rollouts(&result, 1, 3);
-    let late = bootstrap::mean_rollouts(&result, 11, 15);
-    assert!(
-        late <= 0.6 * early,
-        "rollouts {late} (n = 11..15) vs {early} (n = 1..3)"
-    );
-    // The memory improves as it learns: the last test error is the lowest so far or close.
-    assert!(means[15].0 < means[1].0);
+fn fig7_shows_the_bootstrapping_effect_on_held_out_seeds() {
+    for seed in [11, 12, 13] {
+        let config = BootstrapConfig {
+            reps: 3,
+            samples: 15,
+            seed,
+            tolerance_mse: None,
+        };
+        let result = bootstrap::run(&FIG7, &config, 2, &|_| {}).expect("experiment runs");
+        let means = bootstrap::means(&result);
+        let zero = result.zero_ffwd_mse;
+        assert!(
+            (means[0].0 / zero - 1.0).abs() < 0.01,
+            "seed {seed}, n = 0: {} vs {zero}",
+            means[0].0
+        );
+        assert!(
+            means[10].0 <= 0.02 * zero,
+            "seed {seed}, n = 10: {:.4} × zero",
+            means[10].0 / zero
+        );
+        let early = bootstrap::mean_rollouts(&result, 1, 3);
+        let late = bootstrap::mean_rollouts(&result, 11, 15);
+        assert!(
+            late <= 0.5 * early,
+            "seed {seed}: rollouts {late} (n = 11..15) vs {early} (n = 1..3)"
+        );
+        assert!(means[15].0 < means[1].0);
+    }
 }
 
 #[test]
@@ -67,17 +71,20 @@ fn ilc_alone_on_shape_50_at_1_kg_reaches_a_hundredth_of_the_error() {
     assert!(ratio <= 0.01, "{ratio} after {} rollouts", out.rollouts());
 }
 
+/// With D on the drive's velocity (the default), PID alone is the paper's
+/// disturbed regime: ≥ 28 mm RMS on #50 at 1 kg (issue 9; 6.7 mm at 0 kg
+/// with the q̃̇ term in the D).
 #[test]
-fn pid_alone_misses_the_path_by_two_centimetres_at_2_kg() {
+fn pid_alone_misses_shape_50_by_28_mm_at_1_kg() {
     let robot = Arm2Robot::default();
     let r = robot
         .execute(
-            &Task(vec![ShapeFamily::shape_of_index(50), 2.0]),
+            &Task(vec![ShapeFamily::shape_of_index(50), 1.0]),
             &robot.zero_ffwd(),
         )
         .expect("runs");
     let tip = robot.tip_rms_error(&r);
-    assert!(tip >= 0.02, "tip RMS {tip} m");
+    assert!(tip >= 0.028, "tip RMS {tip} m");
 }
 
 /// Issue 8's figures: fig9 at 2 repetitions × 20 samples, seed 1.

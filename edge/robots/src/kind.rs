@@ -9,6 +9,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
+use crate::control::pid::Derivative;
 use crate::control::pidf::PidfGains;
 use crate::plant::affetto::udp::UdpSettings;
 use crate::robot::affetto::{AffettoHardware, AffettoRobot};
@@ -28,6 +29,9 @@ pub struct PlantSettings {
     /// `affetto`, `affetto-udp`: the control rate, Hz (Affetto's library: 30).
     #[serde(default = "default_control_hz")]
     pub control_hz: f64,
+    /// `arm2`: what the PID's D term differentiates.
+    #[serde(default)]
+    pub derivative: Derivative,
 }
 
 fn default_control_hz() -> f64 {
@@ -40,6 +44,7 @@ impl Default for PlantSettings {
             affetto_udp: UdpSettings::default(),
             pidf: PidfGains::default(),
             control_hz: default_control_hz(),
+            derivative: Derivative::default(),
         }
     }
 }
@@ -111,7 +116,10 @@ impl PlantKind {
     /// configuration refuses them first, naming the field.
     pub fn visit<V: RobotVisitor>(self, settings: &PlantSettings, visitor: V) -> V::Output {
         match self {
-            Self::Arm2 => visitor.visit(Arm2Robot::default()),
+            Self::Arm2 => visitor.visit(Arm2Robot {
+                derivative: settings.derivative,
+                ..Arm2Robot::default()
+            }),
             Self::Affetto => visitor.visit(
                 settings
                     .affetto()

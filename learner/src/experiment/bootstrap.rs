@@ -33,6 +33,8 @@ use skillmem_shared::dmp::Theta;
 use skillmem_shared::task::Task;
 
 pub use super::local::RunnerFactory;
+use skillmem_robots::kind::PlantSettings;
+
 use crate::skill::{Skill, TaskReport};
 use crate::skills::SkillDef;
 
@@ -98,10 +100,11 @@ fn mean(x: &[f64]) -> f64 {
     x.iter().sum::<f64>() / x.len().max(1) as f64
 }
 
-/// The in-process runner factory (`--edges 0`) of the figure's skill.
+/// The in-process runner factory (`--edges 0`) of the figure's skill, its
+/// plant with `settings`.
 #[must_use]
-pub fn in_process(figure: &Figure) -> Box<RunnerFactory<'static>> {
-    super::local::factory(figure.skill.plant, (figure.skill.spec)(0).dmp)
+pub fn in_process(figure: &Figure, settings: &PlantSettings) -> Box<RunnerFactory<'static>> {
+    super::local::factory(figure.skill.plant, settings, (figure.skill.spec)(0).dmp)
 }
 
 /// Runs one repetition with a runner from `runners`.
@@ -165,7 +168,7 @@ pub fn run(
         figure,
         config,
         threads,
-        in_process(figure).as_ref(),
+        in_process(figure, &PlantSettings::default()).as_ref(),
         progress,
     )
 }

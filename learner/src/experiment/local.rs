@@ -55,10 +55,14 @@ impl<R: Robot> RolloutRunner for LocalRunner<R> {
 /// Makes the runner of one repetition: in process, or over edges.
 pub type RunnerFactory<'a> = dyn Fn() -> Box<dyn RolloutRunner + Send> + Sync + 'a;
 
-/// In-process runners of `plant`'s robot model (default parameters),
-/// decoding θ with `dmp`.
+/// In-process runners of `plant`'s robot model (default parameters with
+/// `settings`), decoding θ with `dmp`.
 #[must_use]
-pub fn factory(plant: PlantKind, dmp: DmpConfig) -> Box<RunnerFactory<'static>> {
+pub fn factory(
+    plant: PlantKind,
+    settings: &PlantSettings,
+    dmp: DmpConfig,
+) -> Box<RunnerFactory<'static>> {
     struct Make(DmpConfig);
     impl RobotVisitor for Make {
         type Output = Box<RunnerFactory<'static>>;
@@ -67,5 +71,5 @@ pub fn factory(plant: PlantKind, dmp: DmpConfig) -> Box<RunnerFactory<'static>> 
             Box::new(move || Box::new(LocalRunner::new(robot.clone(), dmp.clone())))
         }
     }
-    plant.visit(&PlantSettings::default(), Make(dmp))
+    plant.visit(settings, Make(dmp))
 }

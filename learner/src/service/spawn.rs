@@ -41,6 +41,14 @@ impl EdgeProgram {
 }
 
 impl EdgeProgram {
+    /// The same program with more arguments for the edge's `run`.
+    #[must_use]
+    pub fn with_args(mut self, args: &[&str]) -> Self {
+        self.subcommand
+            .extend(args.iter().map(|a| (*a).to_string()));
+        self
+    }
+
     /// The same program driving `plant` (adds `--plant NAME` to its arguments).
     #[must_use]
     pub fn with_plant(mut self, plant: skillmem_robots::kind::PlantKind) -> Self {

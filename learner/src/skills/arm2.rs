@@ -1,6 +1,7 @@
 //! The arm2 skill: its learner settings, training tasks and test set.
 //!
-//! Settings (DESIGN.md §3, tuned on this model — see `ARCHITECTURE.md`):
+//! Settings (DESIGN.md §3, tuned on this model with the former PID law and
+//! rechecked with the brief's on seeds 1 and 7 — see `ARCHITECTURE.md`):
 //! DMP K = 20, `k_s = 400` (√k_s·Δ = 0.4; halves the converged error of
 //! `k_s = 100`, whose decode low-passes what 20 basis functions can carry);
 //! ILC `k_P = [40, 20]` N·m/rad (0.5 × the feedback `k_P`) and `k_D = 0`: with

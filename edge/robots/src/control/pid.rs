@@ -5,8 +5,15 @@
 //! a plain PID on `q_a + q_p` with stiff gains limit-cycles; DESIGN.md §4):
 //!
 //! ```text
-//! u_i = sat( k_P e + k_I ∫e dt + k_D (q̃̇ − q̇_a) + u_ffwd,  ±u_max )
+//! u_i = sat( k_P e + k_I ∫e dt − k_D q̇_a + u_ffwd,  ±u_max )          (Derivative::Measurement, the default)
+//! u_i = sat( k_P e + k_I ∫e dt + k_D (q̃̇ − q̇_a) + u_ffwd,  ±u_max )   (Derivative::Error)
 //! ```
+//!
+//! The default is the brief's law: the D term damps the drive's measured
+//! velocity only. With the error's rate instead, the reference velocity acts
+//! as a velocity feed-forward inside the feedback: PID alone then tracks
+//! shape #50 at 0 kg to 6.7 mm RMS instead of 30.7 mm, and most of the
+//! problem the paper studies disappears (`ARCHITECTURE.md`).
 //!
 //! Anti-windup: the integrator does not integrate while the output is
 //! saturated in the direction the error pushes (conditional integration),
@@ -54,23 +61,43 @@ impl PidGains {
     }
 }
 
+/// What the D term differentiates.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Derivative {
+    /// `−k_D q̇_a`: the drive's measured velocity only (DESIGN.md §4).
+    #[default]
+    Measurement,
+    /// `k_D (q̃̇ − q̇_a)`: the error's rate; the reference velocity then acts
+    /// as a velocity feed-forward inside the feedback.
+    Error,
+}
+
 /// A multi-DOF PID stepped every `period_s`.
 #[derive(Clone, Debug)]
 pub struct Pid {
     gains: Vec<PidGains>,
     period_s: f64,
     integral: Vec<f64>,
+    derivative: Derivative,
 }
 
 impl Pid {
     /// A PID for `gains.len()` DOF stepped every `period_s` seconds.
     #[must_use]
     pub fn new(gains: Vec<PidGains>, period_s: f64) -> Self {
+        Self::with_derivative(gains, period_s, Derivative::default())
+    }
+
+    /// The same with the D term on `derivative`.
+    #[must_use]
+    pub fn with_derivative(gains: Vec<PidGains>, period_s: f64, derivative: Derivative) -> Self {
         let n = gains.len();
         Self {
             gains,
             period_s,
             integral: vec![0.0; n],
+            derivative,
         }
     }
 
@@ -109,8 +136,11 @@ impl FeedbackController for Pid {
         for j in 0..self.gains.len() {
             let g = self.gains[j];
             let e = q_ref[j] - sensed.q[j];
-            let raw =
-                g.kp * e + g.ki * self.integral[j] + g.kd * (qd_ref[j] - sensed.dq[j]) + u_ffwd[j];
+            let rate = match self.derivative {
+                Derivative::Measurement => -sensed.dq[j],
+                Derivative::Error => qd_ref[j] - sensed.dq[j],
+            };
+            let raw = g.kp * e + g.ki * self.integral[j] + g.kd * rate + u_ffwd[j];
             let u = raw.clamp(-g.limit, g.limit);
             let sat = u != raw;
             saturated |= sat;
@@ -152,6 +182,25 @@ mod tests {
         // brings the output off saturation at once.
         pid.command(&[-1.0], &[0.0], &sensed, &[0.0], &mut fb, &mut out);
         assert!(out[0] < 5.0, "wound up: {}", out[0]);
+    }
+
+    #[test]
+    fn the_d_term_damps_the_drive_or_the_error_rate() {
+        let g = PidGains {
+            kp: 0.0,
+            ki: 0.0,
+            kd: 2.0,
+            limit: 100.0,
+        };
+        let mut sensed = Sensed::new(1);
+        sensed.dq[0] = 0.5;
+        let (mut out, mut fb) = ([0.0], [0.0]);
+        let mut m = Pid::new(vec![g], 0.001);
+        m.command(&[0.0], &[3.0], &sensed, &[0.0], &mut fb, &mut out);
+        assert_eq!(out[0], -1.0, "measurement: −k_D q̇_a, q̃̇ ignored");
+        let mut e = Pid::with_derivative(vec![g], 0.001, Derivative::Error);
+        e.command(&[0.0], &[3.0], &sensed, &[0.0], &mut fb, &mut out);
+        assert_eq!(out[0], 5.0, "error: k_D (q̃̇ − q̇_a)");
     }
 
     #[test]

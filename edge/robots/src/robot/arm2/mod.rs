@@ -25,7 +25,7 @@ use skillmem_shared::task::{Task, TaskSpace};
 
 use super::shapes::{min_jerk, ShapeFamily};
 use super::{Robot, RobotError};
-use crate::control::pid::{Pid, PidGains};
+use crate::control::pid::{Derivative, Pid, PidGains};
 use crate::plant::arm2::{forward, inverse, Arm2Params, Elbow, IkError};
 use crate::rollout::{Layout, RolloutRun};
 use crate::station::play;
@@ -69,6 +69,8 @@ pub struct Arm2Robot {
     pub shapes: ShapeFamily,
     /// IK branch.
     pub elbow: Elbow,
+    /// What the PID's D term differentiates.
+    pub derivative: Derivative,
 }
 
 impl Default for Arm2Robot {
@@ -79,6 +81,7 @@ impl Default for Arm2Robot {
             timing: Arm2Timing::default(),
             shapes: ShapeFamily::default(),
             elbow: Elbow::Positive,
+            derivative: Derivative::default(),
         }
     }
 }
@@ -238,7 +241,7 @@ impl Robot for Arm2Robot {
     fn station(&self) -> Arm2Station {
         Arm2Station::new(
             self.params,
-            Pid::new(self.gains.to_vec(), self.params.step_s),
+            Pid::with_derivative(self.gains.to_vec(), self.params.step_s, self.derivative),
         )
     }
 }
