@@ -48,8 +48,15 @@ fn count() -> u64 {
     ALLOCATIONS.with(Cell::get)
 }
 
-/// Runs one rollout of `task` through the control loop; returns (ticks, allocations).
-fn one_rollout<R: Robot>(robot: R, task: &Task) -> (u64, u64, u64) {
+/// A control loop of `robot` with one job of `task` waiting (built on this
+/// thread before anything is counted).
+fn loop_with_job<R: Robot>(
+    robot: &R,
+    task: &Task,
+) -> (
+    ControlLoop<R::Station>,
+    skillmem_edge::link::CommsEnd<R::Setup>,
+) {
     let dmp = DmpConfig::default();
     // θ with some content, so that the decoded feed-forward is not all zero.
     let mut theta = Theta::zeros(robot.dof(), dmp.params_per_dof());
@@ -61,7 +68,7 @@ fn one_rollout<R: Robot>(robot: R, task: &Task) -> (u64, u64, u64) {
     let mut builder = JobBuilder::new(robot.clone());
     let prepared = builder.build(task, &theta, &dmp).expect("valid job");
     let (rt, mut comms) = link::<R::Setup>(8192);
-    let mut control = ControlLoop::new(robot.station(), rt);
+    let control = ControlLoop::new(robot.station(), rt);
     let job = Job {
         tag: JobTag::Command(RolloutId { session: 1, seq: 1 }),
         setup: prepared.setup,
@@ -70,6 +77,12 @@ fn one_rollout<R: Robot>(robot: R, task: &Task) -> (u64, u64, u64) {
         fault: None,
     };
     assert!(comms.jobs.push(job).is_ok());
+    (control, comms)
+}
+
+/// Runs one rollout of `task` through the control loop; returns (ticks, allocations).
+fn one_rollout<R: Robot>(robot: R, task: &Task) -> (u64, u64, u64) {
+    let (mut control, mut comms) = loop_with_job(&robot, task);
 
     let before = count();
     let mut ticks = 0;
@@ -119,22 +132,7 @@ fn the_affetto_udp_driver_allocates_nothing_per_tick() {
             sensor_timeout_ms: 60_000,
         },
     };
-    let task = Task(vec![0.4, 1.6]);
-    let dmp = DmpConfig::default();
-    let mut builder = JobBuilder::new(robot.clone());
-    let prepared = builder
-        .build(&task, &Theta::zeros(6, dmp.params_per_dof()), &dmp)
-        .expect("valid job");
-    let (rt, mut comms) = link::<<AffettoHardware as Robot>::Setup>(8192);
-    let mut control = ControlLoop::new(robot.station(), rt);
-    let job = Job {
-        tag: JobTag::Command(RolloutId { session: 1, seq: 1 }),
-        setup: prepared.setup,
-        run: prepared.run,
-        model_version: 0,
-        fault: None,
-    };
-    assert!(comms.jobs.push(job).is_ok());
+    let (mut control, mut comms) = loop_with_job(&robot, &Task(vec![0.4, 1.6]));
     // A sensor packet before every tick (the stand-in robot's part, not counted).
     let mut packet = [0u8; MAX_SENSOR_BYTES];
     let values: [f64; 18] = std::array::from_fn(|i| if i % 3 == 0 { 50.0 } else { 300.0 });
