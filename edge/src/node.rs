@@ -23,7 +23,7 @@
 
 use std::collections::{HashMap, VecDeque};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{self, RecvTimeoutError};
+use std::sync::mpsc::{self, RecvTimeoutError, TryRecvError};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -56,9 +56,8 @@ enum Event {
     Exec(Result<ExecRequest, WireError>, Responder<RolloutReport>),
 }
 
-/// How long the comms thread waits for an event while a rollout plays.
-const BUSY_POLL: Duration = Duration::from_micros(200);
-/// … and while idle.
+/// The longest the comms thread sleeps: events (a zenoh callback, a finished
+/// job) unpark it at once; this only bounds telemetry and shutdown.
 const IDLE_POLL: Duration = Duration::from_millis(5);
 
 /// Runs an edge for the configured plant until `shutdown` is set. Blocks the
@@ -93,6 +92,10 @@ pub fn run_robot<R: Robot>(
     let period = Duration::from_secs_f64(robot.tick_period_s());
     let period_us = u64::try_from(period.as_micros()).unwrap_or(u64::MAX);
     let plant = robot.describe();
+    // This (the comms) thread: the control thread and the zenoh callbacks
+    // unpark it when there is something to do.
+    let comms_thread = std::thread::current();
+    let waker = comms_thread.clone();
     let (sched_tx, sched_rx) = mpsc::channel();
     let control = std::thread::Builder::new()
         .name(format!("rt-{id}"))
@@ -102,7 +105,9 @@ pub fn run_robot<R: Robot>(
                 Pacing::Max => "max pacing: normal scheduling".to_string(),
             };
             let _ = sched_tx.send(sched);
-            ControlLoop::new(station, rt_end).run(pacing, period);
+            ControlLoop::new(station, rt_end)
+                .with_waker(waker)
+                .run(pacing, period);
         })
         .context("cannot start the control thread")?;
     let scheduling = sched_rx.recv().unwrap_or_else(|_| "unknown".into());
@@ -127,21 +132,24 @@ pub fn run_robot<R: Robot>(
     let records = node.publisher(&keys::rollout_report(&skill, &id), Qos::Reliable)?;
     let telemetry = node.publisher(&keys::telemetry(&skill, &id), Qos::Telemetry)?;
     let _cmd = {
-        let tx = tx.clone();
+        let (tx, wake) = (tx.clone(), comms_thread.clone());
         node.subscribe(&keys::rollout_command(&skill, &id), move |m| {
             let _ = tx.send(Event::Command(m));
+            wake.unpark();
         })?
     };
     let _model = {
-        let tx = tx.clone();
+        let (tx, wake) = (tx.clone(), comms_thread.clone());
         node.subscribe(&keys::model(&skill), move |m| {
             let _ = tx.send(Event::Model(m));
+            wake.unpark();
         })?
     };
     let _exec = {
-        let tx = tx.clone();
+        let (tx, wake) = (tx.clone(), comms_thread.clone());
         node.serve(&keys::exec(&skill, &id), move |req, responder| {
             let _ = tx.send(Event::Exec(req, responder));
+            wake.unpark();
         })?
     };
     let _status = {
@@ -167,6 +175,7 @@ pub fn run_robot<R: Robot>(
         timing: TimingStats::new(period_us),
         last_fault: None,
         plant_counters,
+        control_thread: control.thread().clone(),
     };
     // A late joiner asks for the latest model (bounded; the learner also
     // republishes when it sees a new edge).
@@ -179,10 +188,22 @@ pub fn run_robot<R: Robot>(
     let mut last_telemetry = Instant::now();
     let mut published: Option<Headline> = None;
     while !shutdown.load(Ordering::Relaxed) {
-        // Busy while any job is queued or with the control thread (it may not
-        // have popped it yet): poll for its return at the busy rate.
-        let busy = comms_side.in_flight > 0 || !comms_side.pending.is_empty();
-        match rx.recv_timeout(if busy { BUSY_POLL } else { IDLE_POLL }) {
+        // Every event unparks this thread (park keeps the token of an unpark
+        // that came first, so none is lost); the time-out bounds telemetry.
+        let event = match rx.try_recv() {
+            Ok(e) => Ok(e),
+            Err(TryRecvError::Empty) => {
+                if comms_side.comms.done.is_empty() {
+                    std::thread::park_timeout(IDLE_POLL);
+                }
+                rx.try_recv().map_err(|e| match e {
+                    TryRecvError::Empty => RecvTimeoutError::Timeout,
+                    TryRecvError::Disconnected => RecvTimeoutError::Disconnected,
+                })
+            }
+            Err(TryRecvError::Disconnected) => Err(RecvTimeoutError::Disconnected),
+        };
+        match event {
             Ok(Event::Command(Ok(cmd))) => comms_side.on_command(cmd, &records),
             Ok(Event::Command(Err(e))) => tracing::warn!("undecodable rollout command: {e}"),
             Ok(Event::Model(Ok(m))) => comms_side.on_model(m),
@@ -274,6 +295,8 @@ struct Comms<R: Robot> {
     last_fault: Option<String>,
     /// The plant driver's counters, if it keeps some.
     plant_counters: Option<Arc<PlantCounters>>,
+    /// The control thread, unparked when a job is handed over.
+    control_thread: std::thread::Thread,
 }
 
 impl<R: Robot> Comms<R> {
@@ -379,7 +402,10 @@ impl<R: Robot> Comms<R> {
     fn pump(&mut self, records: &skillmem_transport::Publisher<RolloutReport>) {
         while let Some(job) = self.pending.pop_front() {
             match self.comms.jobs.push(job) {
-                Ok(()) => self.in_flight += 1,
+                Ok(()) => {
+                    self.in_flight += 1;
+                    self.control_thread.unpark();
+                }
                 Err(rtrb::PushError::Full(job)) => {
                     self.pending.push_front(job);
                     break;

@@ -12,8 +12,11 @@
 //!
 //! The period is the robot model's feedback tick ([`Robot::tick_period_s`]);
 //! buffers are sized by the station, not here. Idle in realtime pacing
-//! holds the pose (the robot is still controlled); idle in max pacing sleeps
-//! 200 µs per iteration instead of burning a core. A fault in `hold` also
+//! holds the pose (the robot is still controlled); idle in max pacing parks
+//! until the comms side hands over a job (or 5 ms pass) instead of burning a
+//! core, and a finished job unparks the comms thread
+//! ([`ControlLoop::with_waker`]): no poll stands between a command and its
+//! rollout, or between a rollout and its report. A fault in `hold` also
 //! leads to Safe. [`ControlLoop::step`] is one iteration without pacing, for
 //! tests.
 //!
@@ -26,6 +29,9 @@ use skillmem_robots::plant::PlantFault;
 use skillmem_robots::station::Station;
 
 use super::pacing::{Pacer, Pacing};
+
+/// How long an idle loop in max pacing sleeps unless a job wakes it.
+const IDLE_WAIT: Duration = Duration::from_millis(5);
 use crate::link::{Job, RtEnd, TickSample};
 
 // The job is moved in once per rollout and never copied per tick; boxing it
@@ -53,6 +59,7 @@ pub struct ControlLoop<T: Station> {
     station: T,
     end: RtEnd<T::Setup>,
     state: State<T::Setup>,
+    waker: Option<std::thread::Thread>,
 }
 
 impl<T: Station> ControlLoop<T> {
@@ -63,7 +70,18 @@ impl<T: Station> ControlLoop<T> {
             station,
             end,
             state: State::Idle,
+            waker: None,
         }
+    }
+
+    /// Unparks `thread` (the comms thread) whenever a job comes back, so
+    /// that it reports at once instead of at its next poll. `unpark` is an
+    /// atomic swap and, only if that thread sleeps, one futex wake: no lock,
+    /// no allocation.
+    #[must_use]
+    pub fn with_waker(mut self, thread: std::thread::Thread) -> Self {
+        self.waker = Some(thread);
+        self
     }
 
     /// One iteration: take a job when idle or safe, tick, hand back a
@@ -103,23 +121,47 @@ impl<T: Station> ControlLoop<T> {
                 // Capacity 2 and at most one job in flight: never full.
                 let _ = self.end.done.push(job);
                 self.end.counters.rollouts.fetch_add(1, Ordering::Relaxed);
+                if let Some(w) = &self.waker {
+                    w.unpark();
+                }
             }
         }
         Step::Played
     }
 
     /// Runs until the comms side sets `stop`. `period` is the realtime tick period.
-    pub fn run(mut self, pacing: Pacing, period: Duration) {
+    pub fn run(self, pacing: Pacing, period: Duration) {
+        match pacing {
+            Pacing::Realtime => self.run_realtime(period),
+            Pacing::Max => self.run_max(),
+        }
+    }
+
+    /// Max pacing: ticks back to back. Timing is a property of the realtime
+    /// loop, so no clock is read and no sample is pushed per tick here (they
+    /// cost ≈ 0.2 ms of a 4 s arm2 rollout's 0.8 ms); ticks are counted.
+    fn run_max(mut self) {
+        while !self.end.counters.stop.load(Ordering::Relaxed) {
+            match self.step() {
+                Step::Played => {
+                    self.end.counters.ticks.fetch_add(1, Ordering::Relaxed);
+                }
+                // The comms side unparks this thread when it hands over a
+                // job; the time-out only bounds how late `stop` is seen.
+                Step::Idle | Step::Safe(_) => std::thread::park_timeout(IDLE_WAIT),
+            }
+        }
+    }
+
+    /// Realtime pacing: absolute deadlines, overruns counted, a timing sample
+    /// per tick; idle ticks hold the pose.
+    fn run_realtime(mut self, period: Duration) {
         let mut pacer = Pacer::new(period);
         while !self.end.counters.stop.load(Ordering::Relaxed) {
-            let (wake, period_error_ns) = match pacing {
-                Pacing::Realtime => pacer.wait(),
-                Pacing::Max => (Instant::now(), 0),
-            };
+            let (wake, period_error_ns) = pacer.wait();
             match self.step() {
-                Step::Played => {}
-                Step::Safe(_) if pacing == Pacing::Realtime => {}
-                Step::Idle if pacing == Pacing::Realtime => {
+                Step::Played | Step::Safe(_) => {}
+                Step::Idle => {
                     if let Err(fault) = self.station.hold() {
                         self.station.safe();
                         self.end.counters.safe.store(true, Ordering::Relaxed);
@@ -127,15 +169,11 @@ impl<T: Station> ControlLoop<T> {
                         self.state = State::Safe(fault);
                     }
                 }
-                Step::Idle | Step::Safe(_) => {
-                    std::thread::sleep(Duration::from_micros(200));
-                    continue;
-                }
             }
             let end = Instant::now();
             let tick_ns = u64::try_from((end - wake).as_nanos()).unwrap_or(u64::MAX);
             self.end.counters.ticks.fetch_add(1, Ordering::Relaxed);
-            if pacing == Pacing::Realtime && pacer.advance(end) {
+            if pacer.advance(end) {
                 self.end.counters.overruns.fetch_add(1, Ordering::Relaxed);
             }
             if self
