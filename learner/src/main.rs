@@ -239,6 +239,25 @@ enum Experiment {
     /// Writes DIR/fig9.csv (rep,n,test_mse,zero_ffwd_mse,rollouts),
     /// DIR/fig9_tasks.csv (with the delay used per task) and DIR/fig9.md.
     Fig9(BootstrapArgs),
+    /// Fig. 6: ILC-optimised feed-forward for shapes #1, #50, #100 at one
+    /// load, each played on all 100 shapes, beside zero feed-forward.
+    ///
+    /// Writes DIR/fig6.csv (optimized_for,shape,mse; optimized_for = none
+    /// for zero feed-forward) and DIR/fig6.md.
+    Fig6 {
+        /// Plant model (arm2).
+        #[arg(long)]
+        plant: Option<PlantKind>,
+        /// Tip load, kg (0–2).
+        #[arg(long, default_value_t = 1.0)]
+        load: f64,
+        /// What the PID's D term differentiates (measurement or error) [default: measurement].
+        #[arg(long)]
+        derivative: Option<skillmem_edge::cli::DerivativeArg>,
+        /// Output directory.
+        #[arg(long, default_value = "out/fig6")]
+        out: PathBuf,
+    },
     /// Fig. 8b: ILC alone on one Affetto task for every Gaussian window ×
     /// gain factor of a grid (k_P = factor × 8 kPa/%).
     ///
@@ -471,6 +490,38 @@ fn main() -> anyhow::Result<()> {
         }
         Command::Experiment(Experiment::Fig7(args)) => run_bootstrap(&FIG7, args),
         Command::Experiment(Experiment::Fig9(args)) => run_bootstrap(&FIG9, args),
+        Command::Experiment(Experiment::Fig6 {
+            plant,
+            load,
+            derivative,
+            out,
+        }) => {
+            if let Some(p) = plant {
+                anyhow::ensure!(
+                    p == PlantKind::Arm2,
+                    "fig6 is the arm2 skill's figure; --plant {p} is not its plant (arm2)"
+                );
+            }
+            anyhow::ensure!(
+                (0.0..=2.0).contains(&load),
+                "--load {load} kg is outside 0–2 kg"
+            );
+            let mut settings = PlantSettings::default();
+            if let Some(d) = derivative {
+                settings.derivative = d.into();
+            }
+            let start = Instant::now();
+            eprintln!("fig6: ILC on shapes #1, #50, #100 at {load} kg, each played on 100 shapes");
+            let result = skillmem_learner::experiment::fig6::run(load, &settings)?;
+            let summary = skillmem_learner::experiment::fig6::write(&result, &out)?;
+            println!("{summary}");
+            eprintln!(
+                "wrote {} in {:.1} s",
+                out.join("fig6.csv").display(),
+                start.elapsed().as_secs_f64()
+            );
+            Ok(())
+        }
         Command::Experiment(Experiment::Fig8b {
             plant,
             shape,

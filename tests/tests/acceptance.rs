@@ -146,3 +146,28 @@ fn ilc_alone_on_a_5_s_affetto_task_reaches_a_twentieth_of_the_pidf_error() {
     );
     assert!(ratio <= 0.05, "{ratio} after {} rollouts", out.rollouts());
 }
+
+/// Issue 9's fig6: each optimised signal is best near its own shape, and one
+/// far from its shape can be worse than zero feed-forward.
+#[test]
+fn fig6_each_optimised_signal_is_best_near_its_own_shape() {
+    let result = skillmem_learner::experiment::fig6::run(1.0, &Default::default()).expect("runs");
+    let mut worse_anywhere = false;
+    for (index, _, mses) in &result.optimized {
+        let best = mses
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(b.1))
+            .map_or(0, |(i, _)| i + 1);
+        assert!(
+            best.abs_diff(*index) <= 5,
+            "θ* of #{index} is best on #{best}"
+        );
+        assert!(mses[index - 1] < 0.05 * result.zero[index - 1]);
+        worse_anywhere |= mses.iter().zip(&result.zero).any(|(m, z)| m > z);
+    }
+    assert!(
+        worse_anywhere,
+        "no optimised signal was worse than zero anywhere"
+    );
+}

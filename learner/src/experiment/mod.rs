@@ -2,6 +2,7 @@
 //!
 //! * [`bootstrap`] — the bootstrapping protocol of Fig. 7 and Fig. 9, for any
 //!   skill; [`fig7`] is its arm2 configuration, [`fig9`] its Affetto one;
+//! * [`fig6`] — one optimised arm2 feed-forward played on all 100 shapes;
 //! * [`fig8b`] — the ILC grid search on one Affetto task (window × gain);
 //! * [`pool`] — independent jobs on a few threads, results in order;
 //! * [`local`] — the in-process runner: the one place where the learner runs
@@ -10,6 +11,7 @@
 //!   learner service stays robot-agnostic.
 
 pub mod bootstrap;
+pub mod fig6;
 pub mod fig7;
 pub mod fig8b;
 pub mod fig9;
