@@ -239,6 +239,27 @@ enum Experiment {
     /// Writes DIR/fig9.csv (rep,n,test_mse,zero_ffwd_mse,rollouts),
     /// DIR/fig9_tasks.csv (with the delay used per task) and DIR/fig9.md.
     Fig9(BootstrapArgs),
+    /// Fig. 5c–k: the arm2 tip's path on shapes #1, #50, #100 at one load:
+    /// target, zero feed-forward, and PS(τ) after 2 and after 10 samples.
+    ///
+    /// Writes DIR/fig5.csv (shape,samples,kind,t,x,y; x, y in m) and DIR/fig5.md.
+    Fig5 {
+        /// Plant model (arm2).
+        #[arg(long)]
+        plant: Option<PlantKind>,
+        /// Tip load, kg (0–2).
+        #[arg(long, default_value_t = 1.0)]
+        load: f64,
+        /// Seed of the memory and of the training tasks (11: not used to choose any setting).
+        #[arg(long, default_value_t = 11)]
+        seed: u64,
+        /// What the PID's D term differentiates (measurement or error) [default: measurement].
+        #[arg(long)]
+        derivative: Option<skillmem_edge::cli::DerivativeArg>,
+        /// Output directory.
+        #[arg(long, default_value = "out/fig5")]
+        out: PathBuf,
+    },
     /// Fig. 6: ILC-optimised feed-forward for shapes #1, #50, #100 at one
     /// load, each played on all 100 shapes, beside zero feed-forward.
     ///
@@ -490,6 +511,33 @@ fn main() -> anyhow::Result<()> {
         }
         Command::Experiment(Experiment::Fig7(args)) => run_bootstrap(&FIG7, args),
         Command::Experiment(Experiment::Fig9(args)) => run_bootstrap(&FIG9, args),
+        Command::Experiment(Experiment::Fig5 {
+            plant,
+            load,
+            seed,
+            derivative,
+            out,
+        }) => {
+            if let Some(p) = plant {
+                anyhow::ensure!(
+                    p == PlantKind::Arm2,
+                    "fig5 is the arm2 skill's figure; --plant {p} is not its plant (arm2)"
+                );
+            }
+            anyhow::ensure!(
+                (0.0..=2.0).contains(&load),
+                "--load {load} kg is outside 0–2 kg"
+            );
+            let robot = skillmem_robots::robot::arm2::Arm2Robot {
+                derivative: derivative.map_or_else(Default::default, Into::into),
+                ..Default::default()
+            };
+            let panels = skillmem_learner::experiment::fig5::run(robot, load, seed)?;
+            let summary = skillmem_learner::experiment::fig5::write(&panels, load, seed, &out)?;
+            println!("{summary}");
+            eprintln!("wrote {}", out.join("fig5.csv").display());
+            Ok(())
+        }
         Command::Experiment(Experiment::Fig6 {
             plant,
             load,

@@ -171,3 +171,27 @@ fn fig6_each_optimised_signal_is_best_near_its_own_shape() {
         "no optimised signal was worse than zero anywhere"
     );
 }
+
+/// Issue 9's fig5: PID alone misses #50 at 1 kg by ≥ 28 mm (the zero rows),
+/// and PS(τ) after 10 samples tracks every panel's shape better than that.
+#[test]
+fn fig5_zero_rows_miss_by_28_mm_and_ten_samples_fix_them() {
+    let panels =
+        skillmem_learner::experiment::fig5::run(Arm2Robot::default(), 1.0, 11).expect("runs");
+    let rms = |shape: usize, samples: usize, kind: &str| {
+        panels
+            .iter()
+            .find(|p| p.shape == shape && p.samples == samples && p.kind == kind)
+            .map(|p| p.rms_m)
+            .expect("panel")
+    };
+    assert!(rms(50, 0, "zero") >= 0.028, "{}", rms(50, 0, "zero"));
+    for shape in [1, 50, 100] {
+        assert!(
+            rms(shape, 10, "learned") < 0.25 * rms(shape, 0, "zero"),
+            "#{shape}: {} vs {}",
+            rms(shape, 10, "learned"),
+            rms(shape, 0, "zero")
+        );
+    }
+}

@@ -2,6 +2,7 @@
 //!
 //! * [`bootstrap`] — the bootstrapping protocol of Fig. 7 and Fig. 9, for any
 //!   skill; [`fig7`] is its arm2 configuration, [`fig9`] its Affetto one;
+//! * [`fig5`] — arm2 tip paths with zero feed-forward and PS(τ) after 2 and 10 samples;
 //! * [`fig6`] — one optimised arm2 feed-forward played on all 100 shapes;
 //! * [`fig8b`] — the ILC grid search on one Affetto task (window × gain);
 //! * [`pool`] — independent jobs on a few threads, results in order;
@@ -11,6 +12,7 @@
 //!   learner service stays robot-agnostic.
 
 pub mod bootstrap;
+pub mod fig5;
 pub mod fig6;
 pub mod fig7;
 pub mod fig8b;
