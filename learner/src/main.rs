@@ -279,6 +279,24 @@ enum Experiment {
         #[arg(long, default_value = "out/fig6")]
         out: PathBuf,
     },
+    /// Fig. 8c–k: Affetto's hand path on shapes #1, #50, #100: target, zero
+    /// feed-forward, and PS(τ) after 2 and after 20 samples.
+    ///
+    /// Writes DIR/fig8ck.csv (shape,samples,kind,t,x,y,z; m) and DIR/fig8ck.md.
+    Fig8ck {
+        /// Plant model (affetto).
+        #[arg(long)]
+        plant: Option<PlantKind>,
+        /// Motion duration T of the shown tasks, s (1.6–26.6).
+        #[arg(long, default_value_t = 5.0)]
+        duration: f64,
+        /// Seed of the memory and of the training tasks (11: not used to choose any setting).
+        #[arg(long, default_value_t = 11)]
+        seed: u64,
+        /// Output directory.
+        #[arg(long, default_value = "out/fig8ck")]
+        out: PathBuf,
+    },
     /// Fig. 8b: ILC alone on one Affetto task for every Gaussian window ×
     /// gain factor of a grid (k_P = factor × 8 kPa/%).
     ///
@@ -536,6 +554,29 @@ fn main() -> anyhow::Result<()> {
             let summary = skillmem_learner::experiment::fig5::write(&panels, load, seed, &out)?;
             println!("{summary}");
             eprintln!("wrote {}", out.join("fig5.csv").display());
+            Ok(())
+        }
+        Command::Experiment(Experiment::Fig8ck {
+            plant,
+            duration,
+            seed,
+            out,
+        }) => {
+            if let Some(p) = plant {
+                anyhow::ensure!(
+                    p == PlantKind::Affetto,
+                    "fig8ck is the affetto skill's figure; --plant {p} is not its plant (affetto)"
+                );
+            }
+            anyhow::ensure!(
+                (1.6..=26.6).contains(&duration),
+                "--duration {duration} s is outside 1.6–26.6 s"
+            );
+            let panels = skillmem_learner::experiment::fig8ck::run(duration, seed)?;
+            let summary =
+                skillmem_learner::experiment::fig8ck::write(&panels, duration, seed, &out)?;
+            println!("{summary}");
+            eprintln!("wrote {}", out.join("fig8ck.csv").display());
             Ok(())
         }
         Command::Experiment(Experiment::Fig6 {

@@ -195,3 +195,25 @@ fn fig5_zero_rows_miss_by_28_mm_and_ten_samples_fix_them() {
         );
     }
 }
+
+/// Issue 9's fig8ck: after 20 samples PS(τ) brings Affetto's hand far closer
+/// to the path on every shown shape than zero feed-forward.
+#[test]
+fn fig8ck_twenty_samples_bring_the_hand_to_the_path() {
+    let panels = skillmem_learner::experiment::fig8ck::run(5.0, 11).expect("runs");
+    for shape in [1, 50, 100] {
+        let rms = |samples: usize, kind: &str| {
+            panels
+                .iter()
+                .find(|p| p.shape == shape && p.samples == samples && p.kind == kind)
+                .map(|p| p.rms_m)
+                .expect("panel")
+        };
+        assert!(
+            rms(20, "learned") < 0.3 * rms(0, "zero"),
+            "#{shape}: {} vs {}",
+            rms(20, "learned"),
+            rms(0, "zero")
+        );
+    }
+}

@@ -4,6 +4,7 @@
 //!   skill; [`fig7`] is its arm2 configuration, [`fig9`] its Affetto one;
 //! * [`fig5`] — arm2 tip paths with zero feed-forward and PS(τ) after 2 and 10 samples;
 //! * [`fig6`] — one optimised arm2 feed-forward played on all 100 shapes;
+//! * [`fig8ck`] — Affetto hand paths with zero feed-forward and PS(τ) after 2 and 20 samples;
 //! * [`fig8b`] — the ILC grid search on one Affetto task (window × gain);
 //! * [`pool`] — independent jobs on a few threads, results in order;
 //! * [`local`] — the in-process runner: the one place where the learner runs
@@ -16,6 +17,7 @@ pub mod fig5;
 pub mod fig6;
 pub mod fig7;
 pub mod fig8b;
+pub mod fig8ck;
 pub mod fig9;
 pub mod local;
 pub mod pool;
