@@ -297,6 +297,26 @@ pub fn write(result: &BootstrapResult, dir: &Path) -> anyhow::Result<String> {
     Ok(summary)
 }
 
+/// Half-width of the 95 % confidence interval of the mean of `v` (Student's
+/// t with n − 1 degrees of freedom); `None` for fewer than two values.
+#[must_use]
+pub fn confidence_95(v: &[f64]) -> Option<f64> {
+    // t_{0.975, k} for k = 1..30; beyond, the normal's 1.96 is within 2 %.
+    const T: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+        2.052, 2.048, 2.045, 2.042,
+    ];
+    let n = v.len();
+    if n < 2 {
+        return None;
+    }
+    let mu = mean(v);
+    let var = v.iter().map(|x| (x - mu).powi(2)).sum::<f64>() / (n - 1) as f64;
+    let t = T.get(n - 2).copied().unwrap_or(1.96);
+    Some(t * (var / n as f64).sqrt())
+}
+
 /// The markdown summary: means per n and the acceptance figures.
 #[must_use]
 pub fn summary(result: &BootstrapResult) -> String {
@@ -314,13 +334,39 @@ pub fn summary(result: &BootstrapResult) -> String {
     let _ = writeln!(s, "Zero feed-forward test MSE: {z:.4e} {unit}\n");
     let _ = writeln!(
         s,
-        "| n | mean test_mse ({unit}) | / zero ffwd | mean rollouts |"
+        "Bands: 95 % confidence intervals of the mean over repetitions (Student's t).\n"
     );
-    let _ = writeln!(s, "|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "| n | mean test_mse ({unit}) | / zero ffwd | 95 % band / zero ffwd | mean rollouts | 95 % band |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
     let m = means(result);
     for (n, (t, r)) in m.iter().enumerate() {
-        let r = r.map_or(String::from("–"), |r| format!("{r:.1}"));
-        let _ = writeln!(s, "| {n} | {t:.4e} | {:.4} | {r} |", t / z);
+        let tests: Vec<f64> = result.reps.iter().map(|rep| rep.test_mse[n] / z).collect();
+        let band = |v: &[f64]| {
+            confidence_95(v).map_or(String::from("–"), |h| {
+                let mu = mean(v);
+                format!("{:.4}–{:.4}", mu - h, mu + h)
+            })
+        };
+        let (r, rb) = match r {
+            Some(r) => {
+                let v: Vec<f64> = result
+                    .reps
+                    .iter()
+                    .map(|rep| rep.tasks[n - 1].rollouts as f64)
+                    .collect();
+                (format!("{r:.1}"), band(&v))
+            }
+            None => ("–".into(), "–".into()),
+        };
+        let _ = writeln!(
+            s,
+            "| {n} | {t:.4e} | {:.4} | {} | {r} | {rb} |",
+            t / z,
+            band(&tests)
+        );
     }
     let samples = m.len().saturating_sub(1);
     if samples >= 15 {
@@ -335,4 +381,17 @@ pub fn summary(result: &BootstrapResult) -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod band_tests {
+    use super::confidence_95;
+
+    #[test]
+    fn the_band_of_a_textbook_sample() {
+        // n = 5, mean 3, sd √2.5 → t₄ · sd / √5 = 2.776 · 0.7071.
+        let h = confidence_95(&[1.0, 2.0, 3.0, 4.0, 5.0]).expect("n ≥ 2");
+        assert!((h - 2.776 * (2.5f64 / 5.0).sqrt()).abs() < 1e-12, "{h}");
+        assert!(confidence_95(&[1.0]).is_none());
+    }
 }
