@@ -239,6 +239,16 @@ enum Experiment {
     /// Writes DIR/fig9.csv (rep,n,test_mse,zero_ffwd_mse,rollouts),
     /// DIR/fig9_tasks.csv (with the delay used per task) and DIR/fig9.md.
     Fig9(BootstrapArgs),
+    /// Every figure (fig5, fig6, fig7, fig8b, fig8ck, fig9) at the paper's
+    /// protocol into DIR/<figure>/, and DIR/index.md linking them.
+    Paper {
+        /// Small sizes: a smoke run of every figure in about a minute.
+        #[arg(long)]
+        quick: bool,
+        /// Output directory.
+        #[arg(long, default_value = "out/paper")]
+        out: PathBuf,
+    },
     /// Fig. 5c–k: the arm2 tip's path on shapes #1, #50, #100 at one load:
     /// target, zero feed-forward, and PS(τ) after 2 and after 10 samples.
     ///
@@ -396,7 +406,131 @@ fn per_10k(count: u64, ticks: u64) -> f64 {
 
 fn main() -> anyhow::Result<()> {
     init_log();
-    match Cli::parse().command {
+    dispatch(Cli::parse().command)
+}
+
+/// The figures `experiment paper` runs, in order: name, file stem, the
+/// arguments at the paper's protocol, and at `--quick` sizes.
+const PAPER: [(&str, &str, &[&str], &[&str]); 6] = [
+    ("fig5", "fig5", &["--plant", "arm2"], &["--plant", "arm2"]),
+    ("fig6", "fig6", &["--plant", "arm2"], &["--plant", "arm2"]),
+    (
+        "fig7",
+        "fig7",
+        &[
+            "--plant",
+            "arm2",
+            "--reps",
+            "10",
+            "--samples",
+            "15",
+            "--seed",
+            "11",
+        ],
+        &[
+            "--plant",
+            "arm2",
+            "--reps",
+            "2",
+            "--samples",
+            "10",
+            "--seed",
+            "11",
+        ],
+    ),
+    (
+        "fig8b",
+        "fig8b",
+        &["--plant", "affetto", "--shape", "50"],
+        &[
+            "--plant",
+            "affetto",
+            "--shape",
+            "50",
+            "--windows",
+            "10,20",
+            "--factors",
+            "0.75,1.5",
+        ],
+    ),
+    (
+        "fig8ck",
+        "fig8ck",
+        &["--plant", "affetto"],
+        &["--plant", "affetto"],
+    ),
+    (
+        "fig9",
+        "fig9",
+        &[
+            "--plant",
+            "affetto",
+            "--reps",
+            "10",
+            "--samples",
+            "30",
+            "--seed",
+            "11",
+        ],
+        &[
+            "--plant",
+            "affetto",
+            "--reps",
+            "2",
+            "--samples",
+            "6",
+            "--seed",
+            "11",
+        ],
+    ),
+];
+
+/// `experiment paper`: every figure into `out`, and an index.
+fn paper(out: &std::path::Path, quick: bool) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let start = Instant::now();
+    let mut index = String::from("# The paper's figures, reproduced by skillmem\n\n");
+    index.push_str(if quick {
+        "Quick sizes (`--quick`): smoke runs, not the paper's protocol.\n\n"
+    } else {
+        "At the paper's protocol (10 repetitions of the bootstrapping figures, held-out seed 11).\n\n"
+    });
+    for (i, (name, stem, full, small)) in PAPER.iter().enumerate() {
+        let dir = out.join(name);
+        let mut args = vec!["skillmem-learner", "experiment", name];
+        args.extend_from_slice(if quick { small } else { full });
+        let dir_text = dir.display().to_string();
+        args.extend(["--out", dir_text.as_str()]);
+        eprintln!(
+            "paper: [{}/{}] {name} ({:.0} s so far)",
+            i + 1,
+            PAPER.len(),
+            start.elapsed().as_secs_f64()
+        );
+        let cli = Cli::try_parse_from(&args).with_context(|| format!("arguments of {name}"))?;
+        dispatch(cli.command).with_context(|| format!("experiment {name}"))?;
+        let summary = std::fs::read_to_string(dir.join(format!("{stem}.md"))).unwrap_or_default();
+        let title = summary
+            .lines()
+            .next()
+            .unwrap_or(name)
+            .trim_start_matches("# ");
+        index.push_str(&format!(
+            "* [{title}]({name}/{stem}.md) — `{name}/{stem}.csv`; `skillmem-learner experiment {name} {}`\n",
+            if quick { small } else { full }.join(" ")
+        ));
+    }
+    index.push_str(&format!(
+        "\nAll of it in {:.0} s.\n",
+        start.elapsed().as_secs_f64()
+    ));
+    std::fs::write(out.join("index.md"), index).context("cannot write index.md")?;
+    eprintln!("wrote {}", out.join("index.md").display());
+    Ok(())
+}
+
+fn dispatch(command: Command) -> anyhow::Result<()> {
+    match command {
         Command::EdgeWorker(args) => skillmem_edge::cli::run_edge(args),
         Command::AffettoSim(args) => skillmem_edge::affetto_sim::run(&args),
         Command::BenchPong { listen, connect } => bench::pong(listen, connect),
@@ -527,6 +661,7 @@ fn main() -> anyhow::Result<()> {
             }
             Ok(())
         }
+        Command::Experiment(Experiment::Paper { quick, out }) => paper(&out, quick),
         Command::Experiment(Experiment::Fig7(args)) => run_bootstrap(&FIG7, args),
         Command::Experiment(Experiment::Fig9(args)) => run_bootstrap(&FIG9, args),
         Command::Experiment(Experiment::Fig5 {
