@@ -796,6 +796,23 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
     }
 }
 
+/// A progress bar with ETA on stderr (plain lines when it is not a terminal).
+fn task_bar(len: u64, what: &str) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{elapsed_precise}} [{{bar:30}}] {{pos}}/{{len}} {what}, ETA {{eta}}"
+        ))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar
+}
+
 fn derivative_name(d: skillmem_edge::cli::DerivativeArg) -> &'static str {
     match d {
         skillmem_edge::cli::DerivativeArg::Measurement => "measurement",
@@ -889,16 +906,25 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         }),
         None => bootstrap::in_process(figure, &settings),
     };
-    let result = bootstrap::run_with(figure, &config, threads, factory.as_ref(), &|r| {
-        let rollouts: usize = r.tasks.iter().map(|t| t.rollouts).sum();
-        eprintln!(
-            "  rep {} done after {:.1} s: {} ILC rollouts, final test_mse {:.3e}",
-            r.rep,
-            start.elapsed().as_secs_f64(),
-            rollouts,
-            r.test_mse.last().copied().unwrap_or(f64::NAN)
-        );
-    })?;
+    let bar = task_bar((reps * samples) as u64, "training tasks");
+    let result = bootstrap::run_with(
+        figure,
+        &config,
+        threads,
+        factory.as_ref(),
+        &|r| {
+            let rollouts: usize = r.tasks.iter().map(|t| t.rollouts).sum();
+            bar.println(format!(
+                "  rep {} done after {:.1} s: {} ILC rollouts, final test_mse {:.3e}",
+                r.rep,
+                start.elapsed().as_secs_f64(),
+                rollouts,
+                r.test_mse.last().copied().unwrap_or(f64::NAN)
+            ));
+        },
+        &|| bar.inc(1),
+    )?;
+    bar.finish_and_clear();
     let summary = bootstrap::write(&result, &out)?;
     println!("{summary}");
     eprintln!(

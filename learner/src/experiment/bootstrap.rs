@@ -114,6 +114,7 @@ pub fn run_rep(
     config: &BootstrapConfig,
     test: &[Task],
     runners: &RunnerFactory<'_>,
+    on_task: &(dyn Fn() + Sync),
 ) -> anyhow::Result<RepResult> {
     let seed = splitmix64(config.seed.wrapping_add(rep as u64));
     let mut spec = (figure.skill.spec)(seed);
@@ -132,6 +133,7 @@ pub fn run_rep(
             .with_context(|| format!("rep {rep}, training task {n}"))?;
         tasks.push(report);
         test_mse.push(mean(&skill.evaluate(runner.as_mut(), test)?));
+        on_task();
     }
     Ok(RepResult {
         rep,
@@ -170,23 +172,27 @@ pub fn run(
         threads,
         in_process(figure, &PlantSettings::default()).as_ref(),
         progress,
+        &|| {},
     )
 }
 
-/// Runs every repetition with runners from `runners`, `threads` at a time.
+/// Runs every repetition with runners from `runners`, `threads` at a time;
+/// `progress` is called as each repetition ends, `on_task` as each training
+/// task is consolidated (for a progress bar).
 pub fn run_with(
     figure: &Figure,
     config: &BootstrapConfig,
     threads: usize,
     runners: &RunnerFactory<'_>,
     progress: &(dyn Fn(&RepResult) + Sync),
+    on_task: &(dyn Fn() + Sync),
 ) -> anyhow::Result<BootstrapResult> {
     let test = (figure.skill.test_set)();
     let zero = zero_ffwd_mse(figure, &test, runners)?;
     let reps = super::pool::run_all(
         config.reps,
         threads,
-        &|rep| run_rep(figure, rep, config, &test, runners),
+        &|rep| run_rep(figure, rep, config, &test, runners, on_task),
         progress,
     )?;
     Ok(BootstrapResult {
