@@ -6,6 +6,7 @@
 //! * [`skill`] — one skill's bootstrapping loop (paper Fig. 3);
 //! * [`skills`] — the skills this learner knows, by name;
 //! * [`runner`] — the one capability the learner needs of a robot;
+//! * [`record`] — MCAP recordings of every rollout and task (`--record`);
 //! * [`experiment`] — the paper's experiments;
 //! * [`service`] — the learner over zenoh: edges, the shared memory, sessions.
 
@@ -17,6 +18,7 @@ pub mod filter;
 pub mod ilc;
 pub mod optimize;
 pub mod oselm;
+pub mod record;
 pub mod runner;
 pub mod service;
 pub mod skill;

@@ -223,6 +223,9 @@ struct BootstrapArgs {
     /// Edge program (e.g. target/release/skillmem-edge); default: this binary's edge-worker.
     #[arg(long)]
     edge_bin: Option<PathBuf>,
+    /// Record every rollout and task into DIR/<figure>.mcap (JSON messages with schemas).
+    #[arg(long, value_name = "DIR")]
+    record: Option<PathBuf>,
 }
 
 #[derive(Subcommand)]
@@ -834,8 +837,16 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         edges,
         port,
         edge_bin,
+        record,
     } = args;
     let skill = figure.skill;
+    let recorder = match &record {
+        Some(dir) => Some(skillmem_learner::record::Recorder::create(
+            &dir.join(format!("{}.mcap", figure.name)),
+            skill.name,
+        )?),
+        None => None,
+    };
     if let Some(plant) = plant {
         anyhow::ensure!(
             plant == skill.plant,
@@ -923,8 +934,19 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
             ));
         },
         &|| bar.inc(1),
+        recorder.as_ref(),
     )?;
     bar.finish_and_clear();
+    if let Some(r) = recorder {
+        let path = r.path().to_path_buf();
+        let s = r.finish()?;
+        eprintln!(
+            "recorded {} rollouts ({} messages) into {}",
+            s.rollouts,
+            s.messages,
+            path.display()
+        );
+    }
     let summary = bootstrap::write(&result, &out)?;
     println!("{summary}");
     eprintln!(

@@ -35,6 +35,7 @@ use skillmem_shared::task::Task;
 pub use super::local::RunnerFactory;
 use skillmem_robots::kind::PlantSettings;
 
+use crate::record::Recorder;
 use crate::skill::{Skill, TaskReport};
 use crate::skills::SkillDef;
 
@@ -115,13 +116,17 @@ pub fn run_rep(
     test: &[Task],
     runners: &RunnerFactory<'_>,
     on_task: &(dyn Fn() + Sync),
+    recorder: Option<&Recorder>,
 ) -> anyhow::Result<RepResult> {
     let seed = splitmix64(config.seed.wrapping_add(rep as u64));
     let mut spec = (figure.skill.spec)(seed);
     if let Some(t) = config.tolerance_mse {
         spec.ilc.stop.tolerance_mse = t;
     }
-    let mut runner = runners();
+    let mut runner = match recorder {
+        Some(r) => r.runner(Some(rep), runners()),
+        None => runners(),
+    };
     let mut skill = Skill::new(spec)?;
     let mut order = ChaCha8Rng::seed_from_u64(seed ^ 0x5EED_7A5C);
     let mut test_mse = vec![mean(&skill.evaluate(runner.as_mut(), test)?)];
@@ -131,6 +136,9 @@ pub fn run_rep(
         let report = skill
             .train(runner.as_mut(), &task)
             .with_context(|| format!("rep {rep}, training task {n}"))?;
+        if let Some(r) = recorder {
+            r.task(rep, n, &report);
+        }
         tasks.push(report);
         test_mse.push(mean(&skill.evaluate(runner.as_mut(), test)?));
         on_task();
@@ -148,9 +156,13 @@ pub fn zero_ffwd_mse(
     figure: &Figure,
     test: &[Task],
     runners: &RunnerFactory<'_>,
+    recorder: Option<&Recorder>,
 ) -> anyhow::Result<f64> {
     let spec = (figure.skill.spec)(0);
-    let mut runner = runners();
+    let mut runner = match recorder {
+        Some(r) => r.runner(None, runners()),
+        None => runners(),
+    };
     let zero = Theta::zeros(spec.dof, spec.dmp.params_per_dof());
     let mse: Result<Vec<f64>, _> = test
         .iter()
@@ -173,12 +185,14 @@ pub fn run(
         in_process(figure, &PlantSettings::default()).as_ref(),
         progress,
         &|| {},
+        None,
     )
 }
 
 /// Runs every repetition with runners from `runners`, `threads` at a time;
 /// `progress` is called as each repetition ends, `on_task` as each training
-/// task is consolidated (for a progress bar).
+/// task is consolidated (for a progress bar); with a `recorder`, every
+/// rollout and every task's outcome go into its MCAP file.
 pub fn run_with(
     figure: &Figure,
     config: &BootstrapConfig,
@@ -186,13 +200,14 @@ pub fn run_with(
     runners: &RunnerFactory<'_>,
     progress: &(dyn Fn(&RepResult) + Sync),
     on_task: &(dyn Fn() + Sync),
+    recorder: Option<&Recorder>,
 ) -> anyhow::Result<BootstrapResult> {
     let test = (figure.skill.test_set)();
-    let zero = zero_ffwd_mse(figure, &test, runners)?;
+    let zero = zero_ffwd_mse(figure, &test, runners, recorder)?;
     let reps = super::pool::run_all(
         config.reps,
         threads,
-        &|rep| run_rep(figure, rep, config, &test, runners, on_task),
+        &|rep| run_rep(figure, rep, config, &test, runners, on_task, recorder),
         progress,
     )?;
     Ok(BootstrapResult {

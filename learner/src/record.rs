@@ -1,0 +1,343 @@
+//! Recordings: every rollout of a run, and the learner's view of each task,
+//! into one MCAP file (`--record DIR`), written by a thread of its own.
+//!
+//! Channels (JSON messages, each with a JSON Schema; log time = ns since the
+//! recording began):
+//!
+//! | topic | one message per | fields |
+//! |---|---|---|
+//! | `/<skill>/q_ref`, `/<skill>/q`, `/<skill>/u_ffwd`, `/<skill>/u_fb` | rollout | `rep` (`null` for the zero feed-forward baseline), `rollout` (1, 2, … over the run), `task`, `mse`, `period_s`, `values` (one array per DOF) |
+//! | `/learner/task` | consolidated training task | `rep`, `n`, `task`, `rollouts`, `first_mse`, `best_mse`, `stop`, `delay_s`, `delay_source`, `model_version` |
+//!
+//! Units are the skill's (arm2: rad and N·m; Affetto: % of range and kPa).
+//! The rollouts arrive from runners (in process, or records that came back
+//! from an edge over zenoh): recording never runs on an edge's control
+//! thread. Messages go through a bounded queue; [`Recorder::finish`] writes
+//! the summary and says how many messages the file holds.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{self, Receiver, SyncSender};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::thread::JoinHandle;
+use std::time::Instant;
+
+use anyhow::Context;
+use serde_json::{json, Value};
+use skillmem_shared::dmp::Theta;
+use skillmem_shared::rollout::RolloutRecord;
+use skillmem_shared::task::Task;
+
+use crate::runner::{RolloutRunner, RunnerError};
+use crate::skill::TaskReport;
+
+/// The signal families of a rollout, each a channel.
+const SIGNALS: [&str; 4] = ["q_ref", "q", "u_ffwd", "u_fb"];
+
+enum Item {
+    Rollout {
+        rep: Option<usize>,
+        rollout: u64,
+        task: Vec<f64>,
+        record: Box<RolloutRecord>,
+    },
+    Task {
+        rep: usize,
+        n: usize,
+        report: Box<TaskReport>,
+    },
+}
+
+/// What a finished recording holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RecordingSummary {
+    /// Rollouts recorded.
+    pub rollouts: u64,
+    /// Messages in the file.
+    pub messages: u64,
+}
+
+/// An MCAP recording being written.
+pub struct Recorder {
+    tx: Option<SyncSender<Item>>,
+    writer: Option<JoinHandle<anyhow::Result<RecordingSummary>>>,
+    path: PathBuf,
+    rollouts: Arc<Mutex<u64>>,
+}
+
+fn schema(title: &str, fields: &[(&str, Value)]) -> Vec<u8> {
+    let properties: serde_json::Map<String, Value> = fields
+        .iter()
+        .map(|(k, v)| ((*k).to_string(), v.clone()))
+        .collect();
+    let required: Vec<&str> = fields.iter().map(|(k, _)| *k).collect();
+    serde_json::to_vec(&json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": title,
+        "type": "object",
+        "properties": properties,
+        "required": required,
+    }))
+    .unwrap_or_default()
+}
+
+fn write_all(path: &Path, skill: &str, rx: &Receiver<Item>) -> anyhow::Result<RecordingSummary> {
+    let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+    let mut w = mcap::WriteOptions::new()
+        .compression(None)
+        .profile("")
+        .create(BufWriter::new(file))
+        .context("cannot start the MCAP file")?;
+    let num = json!({"type": "number"});
+    let tau = json!({"type": "array", "items": {"type": "number"}});
+    let signal = schema(
+        "skillmem.RolloutSignal",
+        &[
+            ("rep", json!({"type": ["integer", "null"]})),
+            ("rollout", json!({"type": "integer"})),
+            ("task", tau.clone()),
+            ("mse", num.clone()),
+            ("period_s", num.clone()),
+            (
+                "values",
+                json!({"type": "array", "items": {"type": "array", "items": {"type": "number"}}}),
+            ),
+        ],
+    );
+    let task_schema = schema(
+        "skillmem.TaskReport",
+        &[
+            ("rep", json!({"type": "integer"})),
+            ("n", json!({"type": "integer"})),
+            ("task", tau),
+            ("rollouts", json!({"type": "integer"})),
+            ("first_mse", num.clone()),
+            ("best_mse", num.clone()),
+            ("stop", json!({"type": "string"})),
+            ("delay_s", num),
+            ("delay_source", json!({"type": "string"})),
+            ("model_version", json!({"type": "integer"})),
+        ],
+    );
+    let signal_id = w.add_schema("skillmem.RolloutSignal", "jsonschema", &signal)?;
+    let task_id = w.add_schema("skillmem.TaskReport", "jsonschema", &task_schema)?;
+    let none = BTreeMap::new();
+    let mut channels = [0u16; SIGNALS.len()];
+    for (c, name) in channels.iter_mut().zip(SIGNALS) {
+        *c = w.add_channel(signal_id, &format!("/{skill}/{name}"), "json", &none)?;
+    }
+    let task_channel = w.add_channel(task_id, "/learner/task", "json", &none)?;
+    let start = Instant::now();
+    let (mut sequence, mut rollouts) = (0u32, 0u64);
+    let mut put =
+        |w: &mut mcap::Writer<BufWriter<File>>, channel_id: u16, v: &Value| -> anyhow::Result<()> {
+            let t = u64::try_from(start.elapsed().as_nanos()).unwrap_or(u64::MAX);
+            sequence = sequence.wrapping_add(1);
+            let header = mcap::records::MessageHeader {
+                channel_id,
+                sequence,
+                log_time: t,
+                publish_time: t,
+            };
+            w.write_to_known_channel(&header, &serde_json::to_vec(v)?)?;
+            Ok(())
+        };
+    for item in rx {
+        match item {
+            Item::Rollout {
+                rep,
+                rollout,
+                task,
+                record,
+            } => {
+                rollouts += 1;
+                let mse = record.mse();
+                let signals = [&record.q_ref, &record.q, &record.u_ffwd, &record.u_fb];
+                for (channel, s) in channels.iter().zip(signals) {
+                    let values: Vec<&[f64]> = (0..s.channels()).map(|j| s.channel(j)).collect();
+                    put(
+                        &mut w,
+                        *channel,
+                        &json!({"rep": rep, "rollout": rollout, "task": task, "mse": mse,
+                                "period_s": s.period_s(), "values": values}),
+                    )?;
+                }
+            }
+            Item::Task { rep, n, report } => put(
+                &mut w,
+                task_channel,
+                &json!({"rep": rep, "n": n, "task": report.task.0, "rollouts": report.rollouts,
+                        "first_mse": report.first_mse, "best_mse": report.best_mse,
+                        "stop": format!("{:?}", report.reason), "delay_s": report.delay.seconds,
+                        "delay_source": format!("{:?}", report.delay.source),
+                        "model_version": report.version}),
+            )?,
+        }
+    }
+    let summary = w.finish().context("cannot finish the MCAP file")?;
+    let messages = summary.stats.map_or(0, |s| s.message_count);
+    Ok(RecordingSummary { rollouts, messages })
+}
+
+impl Recorder {
+    /// Starts a recording of `skill` into `path` (the directory is created).
+    pub fn create(path: &Path, skill: &str) -> anyhow::Result<Self> {
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("cannot create {}", dir.display()))?;
+        }
+        // Probe the path now, so a bad one fails before the run, not after it.
+        File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+        let (tx, rx) = mpsc::sync_channel(1024);
+        let (p, s) = (path.to_path_buf(), skill.to_string());
+        let writer = std::thread::Builder::new()
+            .name("recorder".into())
+            .spawn(move || write_all(&p, &s, &rx))
+            .context("cannot start the recording thread")?;
+        Ok(Self {
+            tx: Some(tx),
+            writer: Some(writer),
+            path: path.to_path_buf(),
+            rollouts: Arc::new(Mutex::new(0)),
+        })
+    }
+
+    /// The file.
+    #[must_use]
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Records one training task's outcome.
+    pub fn task(&self, rep: usize, n: usize, report: &TaskReport) {
+        if let Some(tx) = &self.tx {
+            let _ = tx.send(Item::Task {
+                rep,
+                n,
+                report: Box::new(report.clone()),
+            });
+        }
+    }
+
+    /// Wraps `inner` so that every rollout it runs is recorded as repetition
+    /// `rep` (`None`: rollouts outside any repetition, e.g. the zero
+    /// feed-forward baseline; `rep` is then `null`).
+    pub fn runner<'a>(
+        &'a self,
+        rep: Option<usize>,
+        inner: Box<dyn RolloutRunner + Send + 'a>,
+    ) -> Box<dyn RolloutRunner + Send + 'a> {
+        Box::new(Recording {
+            recorder: self,
+            rep,
+            inner,
+        })
+    }
+
+    fn rollout(&self, rep: Option<usize>, task: &Task, record: &RolloutRecord) {
+        let rollout = {
+            let mut n = self.rollouts.lock().unwrap_or_else(PoisonError::into_inner);
+            *n += 1;
+            *n
+        };
+        if let Some(tx) = &self.tx {
+            let _ = tx.send(Item::Rollout {
+                rep,
+                rollout,
+                task: task.0.clone(),
+                record: Box::new(record.clone()),
+            });
+        }
+    }
+
+    /// Writes the rest and the summary; returns what the file holds.
+    pub fn finish(mut self) -> anyhow::Result<RecordingSummary> {
+        drop(self.tx.take());
+        match self.writer.take() {
+            Some(h) => h
+                .join()
+                .map_err(|_| anyhow::anyhow!("the recording thread panicked"))?,
+            None => anyhow::bail!("recording already finished"),
+        }
+    }
+}
+
+struct Recording<'a> {
+    recorder: &'a Recorder,
+    rep: Option<usize>,
+    inner: Box<dyn RolloutRunner + Send + 'a>,
+}
+
+impl RolloutRunner for Recording<'_> {
+    fn rollout(&mut self, task: &Task, theta: &Theta) -> Result<RolloutRecord, RunnerError> {
+        let r = self.inner.rollout(task, theta)?;
+        self.recorder.rollout(self.rep, task, &r);
+        Ok(r)
+    }
+
+    fn rollout_many(&mut self, jobs: &[(Task, Theta)]) -> Vec<Result<RolloutRecord, RunnerError>> {
+        let out = self.inner.rollout_many(jobs);
+        for ((task, _), r) in jobs.iter().zip(&out) {
+            if let Ok(r) = r {
+                self.recorder.rollout(self.rep, task, r);
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::bootstrap::{run_with, BootstrapConfig};
+    use crate::experiment::fig7::FIG7;
+
+    #[test]
+    fn a_recording_holds_every_rollout_and_task_of_the_run() {
+        let dir = std::env::temp_dir().join(format!("skillmem-record-{}", std::process::id()));
+        let path = dir.join("fig7.mcap");
+        let recorder = Recorder::create(&path, "arm2").expect("recorder");
+        let config = BootstrapConfig {
+            reps: 2,
+            samples: 2,
+            seed: 11,
+            tolerance_mse: None,
+        };
+        let factory = crate::experiment::bootstrap::in_process(&FIG7, &Default::default());
+        let result = run_with(
+            &FIG7,
+            &config,
+            2,
+            factory.as_ref(),
+            &|_| {},
+            &|| {},
+            Some(&recorder),
+        )
+        .expect("runs");
+        let summary = recorder.finish().expect("finishes");
+        // The baseline, the test set after every n, and every ILC rollout.
+        let test = (FIG7.skill.test_set)().len() as u64;
+        let ilc: u64 = result
+            .reps
+            .iter()
+            .flat_map(|r| &r.tasks)
+            .map(|t| t.rollouts as u64)
+            .sum();
+        let want = test + 2 * test * 3 + ilc;
+        assert_eq!(summary.rollouts, want);
+        assert_eq!(summary.messages, 4 * want + 4);
+        // Read back with the crate's reader: every message parses as JSON.
+        let bytes = std::fs::read(&path).expect("file");
+        let mut n = 0;
+        for m in mcap::MessageStream::new(&bytes).expect("an MCAP file") {
+            let m = m.expect("message");
+            let v: Value = serde_json::from_slice(&m.data).expect("JSON");
+            assert!(v.get("task").is_some());
+            n += 1;
+        }
+        assert_eq!(n, 4 * want + 4);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
