@@ -244,6 +244,7 @@ pub fn run_robot<R: Robot>(
         }
     }
     counters.stop.store(true, Ordering::Relaxed);
+    control.thread().unpark();
     let _ = control.join();
     drop((_cmd, _model, _exec, _status, _token));
     let _ = node.close();

@@ -14,7 +14,7 @@
 //! it returns 100–120 ms on a PID-only rollout, where the input → output
 //! delay is 80–160 ms, growing with the load, and fig7 with the delay fixed at
 //! 100 or 120 ms ends 1.5–8× worse than with the per-task input → output
-//! delay (`examples/arm2_delay.rs`, `ARCHITECTURE.md`). With the former PID
+//! delay (`learner/examples/arm2_delay.rs`, `ARCHITECTURE.md`). With the former PID
 //! (D on q̃̇ − q̇_a) it returned 0: the reference velocity acted as a
 //! velocity feed-forward inside the feedback and removed the lag.
 //!

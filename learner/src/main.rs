@@ -245,7 +245,7 @@ enum Experiment {
     /// Every figure (fig5, fig6, fig7, fig8b, fig8ck, fig9) at the paper's
     /// protocol into DIR/<figure>/, and DIR/index.md linking them.
     Paper {
-        /// Small sizes: a smoke run of every figure in about a minute.
+        /// Small sizes: a smoke run of every figure (about 10 s here in a dev build).
         #[arg(long)]
         quick: bool,
         /// Output directory.
@@ -840,13 +840,6 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         record,
     } = args;
     let skill = figure.skill;
-    let recorder = match &record {
-        Some(dir) => Some(skillmem_learner::record::Recorder::create(
-            &dir.join(format!("{}.mcap", figure.name)),
-            skill.name,
-        )?),
-        None => None,
-    };
     if let Some(plant) = plant {
         anyhow::ensure!(
             plant == skill.plant,
@@ -857,6 +850,19 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         );
     }
     anyhow::ensure!(reps > 0, "--reps must be at least 1");
+    anyhow::ensure!(
+        derivative.is_none() || skill.plant == PlantKind::Arm2,
+        "--derivative sets arm2's PID; {} runs on {}",
+        figure.name,
+        skill.plant
+    );
+    let recorder = match &record {
+        Some(dir) => Some(skillmem_learner::record::Recorder::create(
+            &dir.join(format!("{}.mcap", figure.name)),
+            skill.name,
+        )?),
+        None => None,
+    };
     let mut settings = PlantSettings::default();
     if let Some(d) = derivative {
         settings.derivative = d.into();
@@ -925,13 +931,17 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         factory.as_ref(),
         &|r| {
             let rollouts: usize = r.tasks.iter().map(|t| t.rollouts).sum();
-            bar.println(format!(
-                "  rep {} done after {:.1} s: {} ILC rollouts, final test_mse {:.3e}",
-                r.rep,
-                start.elapsed().as_secs_f64(),
-                rollouts,
-                r.test_mse.last().copied().unwrap_or(f64::NAN)
-            ));
+            // `suspend` prints whether or not the bar is shown (a hidden
+            // bar's `println` prints nothing).
+            bar.suspend(|| {
+                eprintln!(
+                    "  rep {} done after {:.1} s: {} ILC rollouts, final test_mse {:.3e}",
+                    r.rep,
+                    start.elapsed().as_secs_f64(),
+                    rollouts,
+                    r.test_mse.last().copied().unwrap_or(f64::NAN)
+                );
+            });
         },
         &|| bar.inc(1),
         recorder.as_ref(),

@@ -10,6 +10,8 @@
 //! | `/learner/task` | consolidated training task | `rep`, `n`, `task`, `rollouts`, `first_mse`, `best_mse`, `stop`, `delay_s`, `delay_source`, `model_version` |
 //!
 //! Units are the skill's (arm2: rad and N·m; Affetto: % of range and kPa).
+//! A skill with a delay probe (Affetto) also records the probe's rollouts,
+//! as ordinary rollouts of the repetition whose first task ran it.
 //! The rollouts arrive from runners (in process, or records that came back
 //! from an edge over zenoh): recording never runs on an edge's control
 //! thread. Messages go through a bounded queue; [`Recorder::finish`] writes
@@ -260,6 +262,16 @@ impl Recorder {
                 .join()
                 .map_err(|_| anyhow::anyhow!("the recording thread panicked"))?,
             None => anyhow::bail!("recording already finished"),
+        }
+    }
+}
+
+impl Drop for Recorder {
+    /// A run that ends early (an error) still leaves a complete file.
+    fn drop(&mut self) {
+        drop(self.tx.take());
+        if let Some(h) = self.writer.take() {
+            let _ = h.join();
         }
     }
 }

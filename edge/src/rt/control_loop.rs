@@ -2,12 +2,12 @@
 //!
 //! ```text
 //! state Idle:           pop a job if any → station.begin(setup, run) → Playing
-//!                       none → station.hold() (realtime) / sleep (max)
+//!                       none → station.hold() (realtime) / park until a job (max)
 //! state Playing:        station.tick(run); done → push the job back → Idle
 //!                       plant fault → station.safe(), job back with the fault → Safe
 //! state Safe { fault }: station.safe() every tick; a new job → begin → Playing
-//! every tick:           pace (realtime: absolute deadline; max: none), time the
-//!                       tick, push a TickSample (dropped and counted if full)
+//! every tick:           realtime: absolute deadline, time the tick, push a
+//!                       TickSample (dropped and counted if full); max: none of it
 //! ```
 //!
 //! The period is the robot model's feedback tick ([`Robot::tick_period_s`]);

@@ -322,7 +322,8 @@ pub fn write(result: &BootstrapResult, dir: &Path) -> anyhow::Result<String> {
 /// t with n − 1 degrees of freedom); `None` for fewer than two values.
 #[must_use]
 pub fn confidence_95(v: &[f64]) -> Option<f64> {
-    // t_{0.975, k} for k = 1..30; beyond, the normal's 1.96 is within 2 %.
+    // t_{0.975, k} for k = 1..30; beyond, the normal's 1.96 (4 % narrow at
+    // k = 31, 2 % at k = 60).
     const T: [f64; 30] = [
         12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
         2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
