@@ -674,16 +674,8 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             derivative,
             out,
         }) => {
-            if let Some(p) = plant {
-                anyhow::ensure!(
-                    p == PlantKind::Arm2,
-                    "fig5 is the arm2 skill's figure; --plant {p} is not its plant (arm2)"
-                );
-            }
-            anyhow::ensure!(
-                (0.0..=2.0).contains(&load),
-                "--load {load} kg is outside 0–2 kg"
-            );
+            check_plant("fig5", PlantKind::Arm2, plant)?;
+            check_load(load)?;
             let robot = skillmem_robots::robot::arm2::Arm2Robot {
                 derivative: derivative.map_or_else(Default::default, Into::into),
                 ..Default::default()
@@ -700,12 +692,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             seed,
             out,
         }) => {
-            if let Some(p) = plant {
-                anyhow::ensure!(
-                    p == PlantKind::Affetto,
-                    "fig8ck is the affetto skill's figure; --plant {p} is not its plant (affetto)"
-                );
-            }
+            check_plant("fig8ck", PlantKind::Affetto, plant)?;
             anyhow::ensure!(
                 (1.6..=26.6).contains(&duration),
                 "--duration {duration} s is outside 1.6–26.6 s"
@@ -723,16 +710,8 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             derivative,
             out,
         }) => {
-            if let Some(p) = plant {
-                anyhow::ensure!(
-                    p == PlantKind::Arm2,
-                    "fig6 is the arm2 skill's figure; --plant {p} is not its plant (arm2)"
-                );
-            }
-            anyhow::ensure!(
-                (0.0..=2.0).contains(&load),
-                "--load {load} kg is outside 0–2 kg"
-            );
+            check_plant("fig6", PlantKind::Arm2, plant)?;
+            check_load(load)?;
             let mut settings = PlantSettings::default();
             if let Some(d) = derivative {
                 settings.derivative = d.into();
@@ -758,12 +737,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             out,
             threads,
         }) => {
-            if let Some(p) = plant {
-                anyhow::ensure!(
-                    p == PlantKind::Affetto,
-                    "fig8b is the affetto skill's figure; --plant {p} is not its plant (affetto)"
-                );
-            }
+            check_plant("fig8b", PlantKind::Affetto, plant)?;
             anyhow::ensure!(
                 (1..=100).contains(&shape),
                 "--shape must be 1..100, not {shape}"
@@ -797,6 +771,26 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             Ok(())
         }
     }
+}
+
+/// A figure's `--plant`, when given, must be the plant of its skill.
+fn check_plant(figure: &str, want: PlantKind, given: Option<PlantKind>) -> anyhow::Result<()> {
+    match given {
+        Some(p) if p != want => anyhow::bail!(
+            "{figure} is the {} skill's figure; --plant {p} is not its plant ({want})",
+            want.default_skill()
+        ),
+        _ => Ok(()),
+    }
+}
+
+/// arm2's `--load`, 0–2 kg.
+fn check_load(load: f64) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        (0.0..=2.0).contains(&load),
+        "--load {load} kg is outside 0–2 kg"
+    );
+    Ok(())
 }
 
 /// A progress bar with ETA on stderr (plain lines when it is not a terminal).
@@ -840,15 +834,7 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         record,
     } = args;
     let skill = figure.skill;
-    if let Some(plant) = plant {
-        anyhow::ensure!(
-            plant == skill.plant,
-            "{} is the {} skill's figure; --plant {plant} is not its plant ({})",
-            figure.name,
-            skill.name,
-            skill.plant
-        );
-    }
+    check_plant(figure.name, skill.plant, plant)?;
     anyhow::ensure!(reps > 0, "--reps must be at least 1");
     anyhow::ensure!(
         derivative.is_none() || skill.plant == PlantKind::Arm2,
