@@ -214,12 +214,11 @@ impl EdgeConfig {
             derivative: raw.arm2.derivative,
         };
         if let Err(e) = plant_settings.affetto() {
-            let field = if e.to_string().contains("control_hz") {
-                "affetto.control_hz"
-            } else {
-                "pidf"
+            let field = match e.field {
+                "control_hz" => "affetto.control_hz",
+                other => other,
             };
-            return Err(field_error(path, field, e.to_string()));
+            return Err(field_error(path, field, e.message));
         }
         if !(1..=99).contains(&raw.realtime.priority) {
             return Err(field_error(

@@ -21,7 +21,7 @@ use std::time::{Duration, Instant};
 mod bench;
 
 use anyhow::Context;
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
 use rand::SeedableRng;
 use skillmem_edge::cli::RunArgs;
 use skillmem_learner::config::{LearnerConfig, SessionConfig};
@@ -810,13 +810,6 @@ fn task_bar(len: u64, what: &str) -> indicatif::ProgressBar {
     bar
 }
 
-fn derivative_name(d: skillmem_edge::cli::DerivativeArg) -> &'static str {
-    match d {
-        skillmem_edge::cli::DerivativeArg::Measurement => "measurement",
-        skillmem_edge::cli::DerivativeArg::Error => "error",
-    }
-}
-
 /// Runs a bootstrapping figure in process or over spawned edges and writes its reports.
 fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
     let BootstrapArgs {
@@ -884,7 +877,12 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         }
         .with_plant(skill.plant);
         let program = match derivative {
-            Some(d) => program.with_args(&["--derivative", derivative_name(d)]),
+            Some(d) => {
+                let name = d
+                    .to_possible_value()
+                    .map_or_else(|| "measurement".to_string(), |v| v.get_name().to_string());
+                program.with_args(&["--derivative", &name])
+            }
             None => program,
         };
         let procs = EdgeProcesses::spawn(&program, "edge-", edges, port + 1, port, "max")?;

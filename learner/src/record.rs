@@ -21,8 +21,8 @@ use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{self, Receiver, SyncSender};
-use std::sync::{Arc, Mutex, PoisonError};
 use std::thread::JoinHandle;
 use std::time::Instant;
 
@@ -66,7 +66,7 @@ pub struct Recorder {
     tx: Option<SyncSender<Item>>,
     writer: Option<JoinHandle<anyhow::Result<RecordingSummary>>>,
     path: PathBuf,
-    rollouts: Arc<Mutex<u64>>,
+    rollouts: AtomicU64,
 }
 
 fn schema(title: &str, fields: &[(&str, Value)]) -> Vec<u8> {
@@ -202,7 +202,7 @@ impl Recorder {
             tx: Some(tx),
             writer: Some(writer),
             path: path.to_path_buf(),
-            rollouts: Arc::new(Mutex::new(0)),
+            rollouts: AtomicU64::new(0),
         })
     }
 
@@ -239,11 +239,7 @@ impl Recorder {
     }
 
     fn rollout(&self, rep: Option<usize>, task: &Task, record: &RolloutRecord) {
-        let rollout = {
-            let mut n = self.rollouts.lock().unwrap_or_else(PoisonError::into_inner);
-            *n += 1;
-            *n
-        };
+        let rollout = self.rollouts.fetch_add(1, Ordering::Relaxed) + 1;
         if let Some(tx) = &self.tx {
             let _ = tx.send(Item::Rollout {
                 rep,

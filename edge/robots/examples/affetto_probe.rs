@@ -3,11 +3,15 @@
 //!
 //! `cargo run --release -p skillmem-robots --example affetto_probe`
 
+use std::borrow::Cow;
+
 use skillmem_robots::job::JobBuilder;
-use skillmem_robots::robot::affetto::AffettoRobot;
+use skillmem_robots::robot::affetto::{AffettoRobot, AffettoSetup};
 use skillmem_robots::robot::Robot;
+use skillmem_robots::rollout::RolloutRun;
 use skillmem_robots::station::play;
 use skillmem_shared::dmp::{DmpConfig, Theta};
+use skillmem_shared::signal::Signal;
 use skillmem_shared::task::Task;
 
 fn main() -> anyhow::Result<()> {
@@ -42,59 +46,50 @@ fn main() -> anyhow::Result<()> {
             );
         }
     }
-    // Pulse response: a rest task (long T, shape 0), +/- pulse of 60 kPa for
-    // 3 ticks on each joint at t = 0.4 s, against the same rollout without it.
+    // Pulse response: a slow task (shape 0, T = 26.6 s: the arm rests for the
+    // first 0.5 s), a 60 kPa pulse for 3 ticks on one joint at t = 0.4 s,
+    // against the same rollout without it (after a warm-up rollout, so that
+    // both start alike).
     let task = Task(vec![0.0, 26.6]);
-    let base = {
-        let p = builder.build(&task, &zero, &dmp)?;
-        play(&mut station, &p.setup, p.run)?
-    };
+    let reference = robot.reference(&task)?;
+    let (n, dt) = (robot.control_samples(&task), robot.control_period_s());
     let n0 = 12usize;
-    for j in 0..6 {
-        let p = builder.build(&task, &zero, &dmp)?;
-        let mut run = p.run;
-        // Write the pulse straight into the decoded feed-forward of the run.
-        let mut u = run.record().u_ffwd.clone();
-        for n in n0..n0 + 3 {
-            u.set(j, n, 60.0);
+    let mut play_pulse = |pulse: Option<usize>| -> anyhow::Result<_> {
+        let mut u = Signal::zeros(6, n, dt);
+        if let Some(j) = pulse {
+            for k in n0..n0 + 3 {
+                u.set(j, k, 60.0);
+            }
         }
-        let reference = p.setup;
-        let prepared = skillmem_robots::rollout::RolloutRun::for_layout(
-            robot.layout(),
-            std::borrow::Cow::Owned(builder_reference(&robot, &task)?),
-            std::borrow::Cow::Owned(u),
-            1,
-        )?;
-        run = prepared;
-        let r = play(&mut station, &reference, run)?;
+        let run =
+            RolloutRun::for_layout(robot.layout(), Cow::Borrowed(&reference), Cow::Owned(u), 1)?;
+        Ok(play(&mut station, &AffettoSetup, run)?)
+    };
+    play_pulse(None)?;
+    let base = play_pulse(None)?;
+    for j in 0..6 {
+        let r = play_pulse(Some(j))?;
         let d: Vec<f64> = (0..40)
             .map(|k| r.q.at(j, n0 + k) - base.q.at(j, n0 + k))
             .collect();
-        let (kmax, peak) = d.iter().enumerate().fold((0, 0.0f64), |(bk, bv), (k, &v)| {
-            if v.abs() > bv.abs() {
-                (k, v)
-            } else {
-                (bk, bv)
-            }
-        });
-        let onset = d
-            .iter()
-            .position(|v| v.abs() > 0.1 * peak.abs())
-            .unwrap_or(0);
-        let dt = robot.control_period_s() * 1e3;
+        let (kmax, peak) =
+            d.iter().enumerate().fold(
+                (0, 0.0f64),
+                |(bk, bv), (k, &v)| {
+                    if v > bv {
+                        (k, v)
+                    } else {
+                        (bk, bv)
+                    }
+                },
+            );
+        let onset = d.iter().position(|v| *v > 0.1 * peak).unwrap_or(0);
         println!(
-            "joint {j}: pulse response onset {:.0} ms, peak {:.0} ms ({peak:.2} %), delay {:.0} ms",
-            onset as f64 * dt,
-            kmax as f64 * dt,
+            "joint {j}: pulse response onset {:.0} ms, peak {:.0} ms ({peak:.2} %), transport delay {:.0} ms",
+            onset as f64 * dt * 1e3,
+            kmax as f64 * dt * 1e3,
             r.stats.plant_delay_s * 1e3
         );
     }
     Ok(())
-}
-
-fn builder_reference(
-    robot: &AffettoRobot,
-    task: &Task,
-) -> anyhow::Result<skillmem_robots::trajectory::JointTrajectory> {
-    Ok(robot.reference(task)?)
 }

@@ -52,18 +52,23 @@ impl Default for PlantSettings {
 impl PlantSettings {
     /// The Affetto robot model with these gains and this rate; an error
     /// names what is wrong.
-    pub fn affetto(&self) -> Result<AffettoRobot, crate::robot::RobotError> {
+    pub fn affetto(&self) -> Result<AffettoRobot, SettingsError> {
         // The skill's DMP (k_s = 400) decodes stably while √k_s·Δ < 1, i.e.
         // above 20 Hz.
         if !(self.control_hz.is_finite() && (20.0..=1000.0).contains(&self.control_hz)) {
-            return Err(crate::robot::RobotError::Reference(format!(
-                "control_hz = {} is not in 20–1000 (below 20 Hz the skill's DMP decode is unstable)",
-                self.control_hz
-            )));
+            return Err(SettingsError {
+                field: "control_hz",
+                message: format!(
+                    "{} is not in 20–1000 (below 20 Hz the skill's DMP decode is unstable)",
+                    self.control_hz
+                ),
+            });
         }
-        self.pidf
-            .validate()
-            .map_err(|e| crate::robot::RobotError::Reference(format!("pidf: {e}")))?;
+        let pidf = |e: &dyn std::fmt::Display| SettingsError {
+            field: "pidf",
+            message: e.to_string(),
+        };
+        self.pidf.validate().map_err(|e| pidf(&e))?;
         AffettoRobot::new(
             crate::plant::affetto::AffettoParams {
                 control_period_s: 1.0 / self.control_hz,
@@ -71,7 +76,18 @@ impl PlantSettings {
             },
             self.pidf,
         )
+        .map_err(|e| pidf(&e))
     }
+}
+
+/// A plant setting that cannot be used, with the field it is in.
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+#[error("{field}: {message}")]
+pub struct SettingsError {
+    /// `control_hz` or `pidf`.
+    pub field: &'static str,
+    /// What is wrong.
+    pub message: String,
 }
 
 /// Code generic over the robot, called with the robot model of a

@@ -84,6 +84,15 @@ impl<T: Station> ControlLoop<T> {
         self
     }
 
+    /// Commands the safe state after `fault`, counts it, and returns the
+    /// state to enter.
+    fn go_safe(&mut self, fault: PlantFault) -> State<T::Setup> {
+        self.station.safe();
+        self.end.counters.safe.store(true, Ordering::Relaxed);
+        self.end.counters.faults.fetch_add(1, Ordering::Relaxed);
+        State::Safe(fault)
+    }
+
     /// One iteration: take a job when idle or safe, tick, hand back a
     /// finished (or failed) job.
     pub fn step(&mut self) -> Step {
@@ -108,12 +117,7 @@ impl<T: Station> ControlLoop<T> {
         };
         if let Some(fault) = outcome {
             let next = match fault {
-                Some(f) => {
-                    self.station.safe();
-                    self.end.counters.safe.store(true, Ordering::Relaxed);
-                    self.end.counters.faults.fetch_add(1, Ordering::Relaxed);
-                    State::Safe(f)
-                }
+                Some(f) => self.go_safe(f),
                 None => State::Idle,
             };
             if let State::Playing(mut job) = std::mem::replace(&mut self.state, next) {
@@ -163,10 +167,7 @@ impl<T: Station> ControlLoop<T> {
                 Step::Played | Step::Safe(_) => {}
                 Step::Idle => {
                     if let Err(fault) = self.station.hold() {
-                        self.station.safe();
-                        self.end.counters.safe.store(true, Ordering::Relaxed);
-                        self.end.counters.faults.fetch_add(1, Ordering::Relaxed);
-                        self.state = State::Safe(fault);
+                        self.state = self.go_safe(fault);
                     }
                 }
             }
