@@ -271,7 +271,13 @@ pub fn rt(port: u16, seconds: u64, load_edges: usize) -> anyhow::Result<RtResult
                             ShapeFamily::shape_of_index(1 + (37 * n + 11 * k) % 100),
                             (n % 3) as f64,
                         ]);
-                        train(service, vec![task], std::slice::from_ref(edge), &|_, _| {})?;
+                        train(
+                            service,
+                            vec![task],
+                            std::slice::from_ref(edge),
+                            &|_, _| {},
+                            None,
+                        )?;
                         n += 1;
                     }
                     Ok(())

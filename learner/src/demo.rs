@@ -26,6 +26,7 @@ use skillmem_shared::msg::NodeId;
 use skillmem_shared::task::Task;
 use skillmem_transport::{Node, ZenohConfig};
 
+use crate::record::Recorder;
 use crate::service::learner::LearnerService;
 use crate::service::session::{evaluate, train};
 use crate::service::spawn::{EdgeProcesses, EdgeProgram};
@@ -46,6 +47,8 @@ pub struct DemoConfig {
     pub port: u16,
     /// Edge program (`skillmem-edge`); default: this executable's `edge-worker`.
     pub edge_program: Option<PathBuf>,
+    /// Record every rollout and task into `DIR/demo.mcap`.
+    pub record: Option<PathBuf>,
 }
 
 /// One edge in the summary.
@@ -100,6 +103,11 @@ fn mean(x: &[f64]) -> f64 {
 /// Runs the demo and writes `DIR/summary.json`.
 pub fn run(cfg: &DemoConfig) -> anyhow::Result<DemoSummary> {
     let start = Instant::now();
+    let recorder = cfg
+        .record
+        .as_ref()
+        .map(|dir| Recorder::create(&dir.join("demo.mcap"), ARM2.name))
+        .transpose()?;
     let node = Arc::new(
         Node::open(&ZenohConfig::loopback(cfg.port, &[])).with_context(|| {
             format!(
@@ -144,17 +152,23 @@ pub fn run(cfg: &DemoConfig) -> anyhow::Result<DemoSummary> {
         .progress_chars("=> "),
     );
     let plain = !std::io::stderr().is_terminal();
-    let session = train(&service, tasks, &live, &|edge, r| {
-        let line = format!(
-            "sample {} from {edge}: {} rollouts, MSE {:.2e} → {:.2e} rad²",
-            r.version, r.rollouts, r.first_mse, r.best_mse
-        );
-        if plain {
-            eprintln!("  {line}");
-        }
-        bar.set_message(line);
-        bar.inc(1);
-    })?;
+    let session = train(
+        &service,
+        tasks,
+        &live,
+        &|edge, r| {
+            let line = format!(
+                "sample {} from {edge}: {} rollouts, MSE {:.2e} → {:.2e} rad²",
+                r.version, r.rollouts, r.first_mse, r.best_mse
+            );
+            if plain {
+                eprintln!("  {line}");
+            }
+            bar.set_message(line);
+            bar.inc(1);
+        },
+        recorder.as_ref(),
+    )?;
     bar.finish_and_clear();
 
     eprintln!(
@@ -164,7 +178,17 @@ pub fn run(cfg: &DemoConfig) -> anyhow::Result<DemoSummary> {
     let test = (ARM2.test_set)();
     let mut models = vec![untrained];
     models.extend(session.snapshots.iter().cloned());
-    let mse = evaluate(service.link(), &live, &models, &test)?;
+    let mse = evaluate(service.link(), &live, &models, &test, recorder.as_ref())?;
+    if let Some(r) = recorder {
+        let path = r.path().to_path_buf();
+        let s = r.finish()?;
+        eprintln!(
+            "demo: recorded {} rollouts ({} messages) into {}",
+            s.rollouts,
+            s.messages,
+            path.display()
+        );
+    }
     let test_mse: Vec<f64> = mse.iter().map(|m| mean(m)).collect();
     let zero_ffwd_mse = test_mse[0];
 

@@ -7,6 +7,7 @@
 //! * [`skills`] — the skills this learner knows, by name;
 //! * [`runner`] — the one capability the learner needs of a robot;
 //! * [`record`] — MCAP recordings of every rollout and task (`--record`);
+//! * [`plot`] — the experiments' SVG and PNG plots;
 //! * [`experiment`] — the paper's experiments;
 //! * [`service`] — the learner over zenoh: edges, the shared memory, sessions.
 
@@ -18,6 +19,7 @@ pub mod filter;
 pub mod ilc;
 pub mod optimize;
 pub mod oselm;
+pub mod plot;
 pub mod record;
 pub mod runner;
 pub mod service;

@@ -75,6 +75,9 @@ enum Command {
         /// Edge program (e.g. target/release/skillmem-edge); default: this binary's edge-worker.
         #[arg(long)]
         edge_bin: Option<PathBuf>,
+        /// Record every rollout (per edge) and task into DIR/demo.mcap.
+        #[arg(long, value_name = "DIR")]
+        record: Option<PathBuf>,
     },
     /// The learner service without a session: the skill memory, model
     /// versions to edges, the predict and status queryables. Stops on Ctrl-C.
@@ -99,6 +102,10 @@ enum Command {
         /// Keep serving after the session (until Ctrl-C).
         #[arg(long)]
         keep_serving: bool,
+        /// Record every rollout (per edge) and task of the session into
+        /// DIR/<skill>-train.mcap (JSON messages with schemas).
+        #[arg(long, value_name = "DIR")]
+        record: Option<PathBuf>,
     },
     /// Run one of the paper's experiments and write CSV and a markdown summary.
     #[command(subcommand)]
@@ -519,9 +526,12 @@ fn paper(out: &std::path::Path, quick: bool) -> anyhow::Result<()> {
             .unwrap_or(name)
             .trim_start_matches("# ");
         index.push_str(&format!(
-            "* [{title}]({name}/{stem}.md) — `{name}/{stem}.csv`; `skillmem-learner experiment {name} {}`\n",
+            "## {title}\n\n`skillmem-learner experiment {name} {}` — [numbers]({name}/{stem}.md), `{name}/{stem}.csv`, [SVG]({name}/{stem}.svg)\n\n",
             if quick { small } else { full }.join(" ")
         ));
+        if dir.join(format!("{stem}.png")).is_file() {
+            index.push_str(&format!("![{title}]({name}/{stem}.png)\n\n"));
+        }
     }
     index.push_str(&format!(
         "\nAll of it in {:.0} s.\n",
@@ -600,6 +610,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             out,
             port,
             edge_bin,
+            record,
         } => {
             anyhow::ensure!(edges > 0, "--edges must be at least 1");
             let summary = demo::run(&DemoConfig {
@@ -609,6 +620,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                 out: out.clone(),
                 port,
                 edge_program: edge_bin,
+                record,
             })?;
             println!("{}", demo::table(&summary));
             eprintln!("wrote {}", out.join("summary.json").display());
@@ -629,9 +641,18 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             min_edges,
             wait_s,
             keep_serving,
+            record,
         } => {
             let shutdown = shutdown_flag()?;
             let (id, skill, zenoh, session) = service_settings(&args)?;
+            let recorder = record
+                .map(|dir| {
+                    skillmem_learner::record::Recorder::create(
+                        &dir.join(format!("{}-train.mcap", skill.name)),
+                        skill.name,
+                    )
+                })
+                .transpose()?;
             let (samples, seed, min_edges, wait_s) = match session {
                 Some(s) => (s.samples, s.seed, s.min_edges, s.wait_s),
                 None => (samples, seed, min_edges, wait_s),
@@ -649,16 +670,25 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x7A1);
             let tasks: Vec<Task> = (0..samples).map(|_| (skill.sample)(&mut rng)).collect();
             eprintln!("training {samples} tasks on {} edges", live.len());
-            let result = train(&service, tasks, &live, &|edge, r| {
-                eprintln!(
-                    "  version {} from {edge}: {} rollouts, MSE {:.2e} → {:.2e} {}",
-                    r.version, r.rollouts, r.first_mse, r.best_mse, skill.mse_unit
-                );
-            })?;
+            let result = train(
+                &service,
+                tasks,
+                &live,
+                &|edge, r| {
+                    eprintln!(
+                        "  version {} from {edge}: {} rollouts, MSE {:.2e} → {:.2e} {}",
+                        r.version, r.rollouts, r.first_mse, r.best_mse, skill.mse_unit
+                    );
+                },
+                recorder.as_ref(),
+            )?;
             eprintln!(
                 "session done: model version {}",
                 result.snapshots.last().map_or(0, |m| m.version)
             );
+            if let Some(r) = recorder {
+                finish_recording(r)?;
+            }
             if keep_serving {
                 serve_until(&service, &shutdown);
             }
@@ -785,6 +815,19 @@ fn check_plant(figure: &str, want: PlantKind, given: Option<PlantKind>) -> anyho
 }
 
 /// arm2's `--load`, 0–2 kg.
+/// Finishes a `--record` file and says what it holds.
+fn finish_recording(r: skillmem_learner::record::Recorder) -> anyhow::Result<()> {
+    let path = r.path().to_path_buf();
+    let s = r.finish()?;
+    eprintln!(
+        "recorded {} rollouts ({} messages) into {}",
+        s.rollouts,
+        s.messages,
+        path.display()
+    );
+    Ok(())
+}
+
 fn check_load(load: f64) -> anyhow::Result<()> {
     anyhow::ensure!(
         (0.0..=2.0).contains(&load),
@@ -932,14 +975,7 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
     )?;
     bar.finish_and_clear();
     if let Some(r) = recorder {
-        let path = r.path().to_path_buf();
-        let s = r.finish()?;
-        eprintln!(
-            "recorded {} rollouts ({} messages) into {}",
-            s.rollouts,
-            s.messages,
-            path.display()
-        );
+        finish_recording(r)?;
     }
     let summary = bootstrap::write(&result, &out)?;
     println!("{summary}");

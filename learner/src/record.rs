@@ -6,8 +6,12 @@
 //!
 //! | topic | one message per | fields |
 //! |---|---|---|
-//! | `/<skill>/q_ref`, `/<skill>/q`, `/<skill>/u_ffwd`, `/<skill>/u_fb` | rollout | `rep` (`null` for the zero feed-forward baseline), `rollout` (1, 2, … over the run), `task`, `mse`, `period_s`, `values` (one array per DOF) |
-//! | `/learner/task` | consolidated training task | `rep`, `n`, `task`, `rollouts`, `first_mse`, `best_mse`, `stop`, `delay_s`, `delay_source`, `model_version` |
+//! | `/<robot>/q_ref`, `/<robot>/q`, `/<robot>/u_ffwd`, `/<robot>/u_fb` | rollout | `rep` (`null` for the zero feed-forward baseline and outside experiments), `rollout` (1, 2, … over the run), `task`, `mse`, `period_s`, `values` (one array per DOF) |
+//! | `/learner/task` | consolidated training task | `rep` (`null` outside experiments), `n`, `edge` (`null` in process), `task`, `rollouts`, `first_mse`, `best_mse`, `stop`, `delay_s`, `delay_source`, `model_version` |
+//!
+//! `<robot>` is the edge that ran the rollout (`train`, `demo`: one set of
+//! channels per robot), or the skill's name for the in-process models of
+//! the experiments.
 //!
 //! Units are the skill's (arm2: rad and N·m; Affetto: % of range and kPa).
 //! A skill with a delay probe (Affetto) also records the probe's rollouts,
@@ -40,14 +44,16 @@ const SIGNALS: [&str; 4] = ["q_ref", "q", "u_ffwd", "u_fb"];
 
 enum Item {
     Rollout {
+        robot: Option<String>,
         rep: Option<usize>,
         rollout: u64,
         task: Vec<f64>,
         record: Box<RolloutRecord>,
     },
     Task {
-        rep: usize,
+        rep: Option<usize>,
         n: usize,
+        edge: Option<String>,
         report: Box<TaskReport>,
     },
 }
@@ -111,8 +117,9 @@ fn write_all(path: &Path, skill: &str, rx: &Receiver<Item>) -> anyhow::Result<Re
     let task_schema = schema(
         "skillmem.TaskReport",
         &[
-            ("rep", json!({"type": "integer"})),
+            ("rep", json!({"type": ["integer", "null"]})),
             ("n", json!({"type": "integer"})),
+            ("edge", json!({"type": ["string", "null"]})),
             ("task", tau),
             ("rollouts", json!({"type": "integer"})),
             ("first_mse", num.clone()),
@@ -126,10 +133,8 @@ fn write_all(path: &Path, skill: &str, rx: &Receiver<Item>) -> anyhow::Result<Re
     let signal_id = w.add_schema("skillmem.RolloutSignal", "jsonschema", &signal)?;
     let task_id = w.add_schema("skillmem.TaskReport", "jsonschema", &task_schema)?;
     let none = BTreeMap::new();
-    let mut channels = [0u16; SIGNALS.len()];
-    for (c, name) in channels.iter_mut().zip(SIGNALS) {
-        *c = w.add_channel(signal_id, &format!("/{skill}/{name}"), "json", &none)?;
-    }
+    // One set of signal channels per robot, added as its first rollout comes.
+    let mut robots: BTreeMap<String, [u16; SIGNALS.len()]> = BTreeMap::new();
     let task_channel = w.add_channel(task_id, "/learner/task", "json", &none)?;
     let start = Instant::now();
     let (mut sequence, mut rollouts) = (0u32, 0u64);
@@ -149,12 +154,30 @@ fn write_all(path: &Path, skill: &str, rx: &Receiver<Item>) -> anyhow::Result<Re
     for item in rx {
         match item {
             Item::Rollout {
+                robot,
                 rep,
                 rollout,
                 task,
                 record,
             } => {
                 rollouts += 1;
+                let robot = robot.unwrap_or_else(|| skill.to_string());
+                let channels = match robots.get(&robot) {
+                    Some(c) => *c,
+                    None => {
+                        let mut c = [0u16; SIGNALS.len()];
+                        for (id, name) in c.iter_mut().zip(SIGNALS) {
+                            *id = w.add_channel(
+                                signal_id,
+                                &format!("/{robot}/{name}"),
+                                "json",
+                                &none,
+                            )?;
+                        }
+                        robots.insert(robot, c);
+                        c
+                    }
+                };
                 let mse = record.mse();
                 let signals = [&record.q_ref, &record.q, &record.u_ffwd, &record.u_fb];
                 for (channel, s) in channels.iter().zip(signals) {
@@ -167,10 +190,15 @@ fn write_all(path: &Path, skill: &str, rx: &Receiver<Item>) -> anyhow::Result<Re
                     )?;
                 }
             }
-            Item::Task { rep, n, report } => put(
+            Item::Task {
+                rep,
+                n,
+                edge,
+                report,
+            } => put(
                 &mut w,
                 task_channel,
-                &json!({"rep": rep, "n": n, "task": report.task.0, "rollouts": report.rollouts,
+                &json!({"rep": rep, "n": n, "edge": edge, "task": report.task.0, "rollouts": report.rollouts,
                         "first_mse": report.first_mse, "best_mse": report.best_mse,
                         "stop": format!("{:?}", report.reason), "delay_s": report.delay.seconds,
                         "delay_source": format!("{:?}", report.delay.source),
@@ -212,14 +240,29 @@ impl Recorder {
         &self.path
     }
 
-    /// Records one training task's outcome.
+    /// Records the outcome of repetition `rep`'s `n`-th training task (in process).
     pub fn task(&self, rep: usize, n: usize, report: &TaskReport) {
+        self.send(Item::Task {
+            rep: Some(rep),
+            n,
+            edge: None,
+            report: Box::new(report.clone()),
+        });
+    }
+
+    /// Records the outcome of a session's `n`-th consolidated task, learnt on `edge`.
+    pub fn session_task(&self, n: usize, edge: &str, report: &TaskReport) {
+        self.send(Item::Task {
+            rep: None,
+            n,
+            edge: Some(edge.to_string()),
+            report: Box::new(report.clone()),
+        });
+    }
+
+    fn send(&self, item: Item) {
         if let Some(tx) = &self.tx {
-            let _ = tx.send(Item::Task {
-                rep,
-                n,
-                report: Box::new(report.clone()),
-            });
+            let _ = tx.send(item);
         }
     }
 
@@ -233,21 +276,42 @@ impl Recorder {
     ) -> Box<dyn RolloutRunner + Send + 'a> {
         Box::new(Recording {
             recorder: self,
+            robot: None,
             rep,
             inner,
         })
     }
 
-    fn rollout(&self, rep: Option<usize>, task: &Task, record: &RolloutRecord) {
+    /// Wraps `inner`, the runner of the edge `edge`, so that every rollout
+    /// it runs is recorded on that robot's channels.
+    pub fn edge_runner<'a>(
+        &'a self,
+        edge: &str,
+        inner: Box<dyn RolloutRunner + Send + 'a>,
+    ) -> Box<dyn RolloutRunner + Send + 'a> {
+        Box::new(Recording {
+            recorder: self,
+            robot: Some(edge.to_string()),
+            rep: None,
+            inner,
+        })
+    }
+
+    fn rollout(
+        &self,
+        robot: Option<&str>,
+        rep: Option<usize>,
+        task: &Task,
+        record: &RolloutRecord,
+    ) {
         let rollout = self.rollouts.fetch_add(1, Ordering::Relaxed) + 1;
-        if let Some(tx) = &self.tx {
-            let _ = tx.send(Item::Rollout {
-                rep,
-                rollout,
-                task: task.0.clone(),
-                record: Box::new(record.clone()),
-            });
-        }
+        self.send(Item::Rollout {
+            robot: robot.map(str::to_string),
+            rep,
+            rollout,
+            task: task.0.clone(),
+            record: Box::new(record.clone()),
+        });
     }
 
     /// Writes the rest and the summary; returns what the file holds.
@@ -274,6 +338,7 @@ impl Drop for Recorder {
 
 struct Recording<'a> {
     recorder: &'a Recorder,
+    robot: Option<String>,
     rep: Option<usize>,
     inner: Box<dyn RolloutRunner + Send + 'a>,
 }
@@ -281,7 +346,8 @@ struct Recording<'a> {
 impl RolloutRunner for Recording<'_> {
     fn rollout(&mut self, task: &Task, theta: &Theta) -> Result<RolloutRecord, RunnerError> {
         let r = self.inner.rollout(task, theta)?;
-        self.recorder.rollout(self.rep, task, &r);
+        self.recorder
+            .rollout(self.robot.as_deref(), self.rep, task, &r);
         Ok(r)
     }
 
@@ -289,7 +355,8 @@ impl RolloutRunner for Recording<'_> {
         let out = self.inner.rollout_many(jobs);
         for ((task, _), r) in jobs.iter().zip(&out) {
             if let Ok(r) = r {
-                self.recorder.rollout(self.rep, task, r);
+                self.recorder
+                    .rollout(self.robot.as_deref(), self.rep, task, r);
             }
         }
         out

@@ -5,10 +5,12 @@
 //! when the test ends. Every test has its own ports; every wait is on
 //! liveliness or a reply, bounded in time — never a sleep to synchronise.
 
+use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
 
+use skillmem_learner::record::Recorder;
 use skillmem_learner::service::learner::LearnerService;
 use skillmem_learner::service::session::train;
 use skillmem_learner::service::spawn::{EdgeProcesses, EdgeProgram};
@@ -79,8 +81,11 @@ fn two_edges_train_one_memory_and_both_contribute() {
             let _ = tx.send(json);
         })
         .expect("subscribe");
-    let result = train(&service, tasks(4), &live, &|_, _| {}).expect("session");
+    let dir = std::env::temp_dir().join(format!("skillmem-train-rec-{}", std::process::id()));
+    let recorder = Recorder::create(&dir.join("arm2-train.mcap"), "arm2").expect("recorder");
+    let result = train(&service, tasks(4), &live, &|_, _| {}, Some(&recorder)).expect("session");
     assert_eq!(result.snapshots.last().map(|m| m.version), Some(4));
+    let recorded = recorder.finish().expect("recording");
     // Every consolidated version reached the edge as a pushed change, with
     // its rollout count never going back.
     let deadline = Instant::now() + Duration::from_secs(20);
@@ -108,6 +113,45 @@ fn two_edges_train_one_memory_and_both_contribute() {
             "{e} ran no rollout: {per_edge:?}"
         );
     }
+    // The recording holds every rollout, on its edge's own channels, and
+    // every consolidated task with the edge that learnt it.
+    let bytes = std::fs::read(dir.join("arm2-train.mcap")).expect("recording");
+    let mut signals: HashMap<String, u64> = HashMap::new();
+    let mut learnt = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).expect("an MCAP file") {
+        let m = m.expect("message");
+        let v: serde_json::Value = serde_json::from_slice(&m.data).expect("JSON");
+        if m.channel.topic == "/learner/task" {
+            learnt.push((v["n"].as_u64(), v["edge"].as_str().map(str::to_string)));
+        } else {
+            *signals.entry(m.channel.topic.clone()).or_default() += 1;
+        }
+    }
+    let total: u64 = per_edge.values().sum();
+    assert_eq!(recorded.rollouts, total);
+    for e in edges.ids() {
+        for signal in ["q_ref", "q", "u_ffwd", "u_fb"] {
+            let topic = format!("/{e}/{signal}");
+            assert_eq!(
+                signals.get(&topic).copied(),
+                per_edge.get(e).copied(),
+                "{topic}"
+            );
+        }
+    }
+    assert_eq!(signals.len(), 4 * edges.ids().len(), "{signals:?}");
+    learnt.sort();
+    assert_eq!(
+        learnt.iter().map(|(n, _)| *n).collect::<Vec<_>>(),
+        [1, 2, 3, 4].map(Some)
+    );
+    let by: Vec<String> = result.reports.iter().map(|(e, _)| e.to_string()).collect();
+    let mut recorded_by: Vec<String> = learnt.into_iter().filter_map(|(_, e)| e).collect();
+    let mut by_sorted = by;
+    by_sorted.sort();
+    recorded_by.sort();
+    assert_eq!(recorded_by, by_sorted);
+    let _ = std::fs::remove_dir_all(&dir);
     // Both edges received the final model version.
     for e in edges.ids() {
         let s = wait_status(service.link().node(), e, |s| s.model_version == 4);
@@ -136,7 +180,7 @@ fn a_late_joining_edge_receives_the_latest_model() {
     let _first =
         EdgeProcesses::spawn(&program(), "early-", 1, port + 1, port, "max").expect("spawn");
     let live = service.link().wait_for_edges(1, WAIT);
-    train(&service, tasks(2), &live, &|_, _| {}).expect("session");
+    train(&service, tasks(2), &live, &|_, _| {}, None).expect("session");
     assert_eq!(service.latest().version, 2);
     // Now a new edge joins: it asks for model/latest, and the learner greets it.
     let late = EdgeProcesses::spawn(&program(), "late-", 1, port + 5, port, "max").expect("spawn");
@@ -154,7 +198,7 @@ fn an_edge_executes_from_its_local_model_with_the_learner_stopped() {
     let service = learner(port);
     let edge = EdgeProcesses::spawn(&program(), "solo-", 1, port + 1, port, "max").expect("spawn");
     let live = service.link().wait_for_edges(1, WAIT);
-    train(&service, tasks(3), &live, &|_, _| {}).expect("session");
+    train(&service, tasks(3), &live, &|_, _| {}, None).expect("session");
     let trained = service.latest();
     assert!(
         wait_status(service.link().node(), &edge.ids()[0], |s| s.model_version

@@ -19,7 +19,9 @@
 //!   repetition and n = 0..M (`rollouts` empty for n = 0);
 //! * `F_tasks.csv` — per training task: τ (one column per task axis),
 //!   rollouts, first and best MSE, stop reason, delay used and its source;
-//! * `F.md` — the means per n and the figures of the acceptance checks.
+//! * `F.md` — the means per n and the figures of the acceptance checks;
+//! * `F.svg`, `F.png` — test MSE / zero feed-forward and rollouts against n,
+//!   mean and 95 % band ([`crate::plot::bootstrap`]).
 //!
 //! Repetitions run in parallel threads; the results do not depend on how many.
 
@@ -35,6 +37,7 @@ use skillmem_shared::task::Task;
 pub use super::local::RunnerFactory;
 use skillmem_robots::kind::PlantSettings;
 
+use crate::plot::bootstrap::{BootstrapChart, Stat};
 use crate::record::Recorder;
 use crate::skill::{Skill, TaskReport};
 use crate::skills::SkillDef;
@@ -261,7 +264,45 @@ pub fn mean_rollouts(result: &BootstrapResult, from: usize, to: usize) -> f64 {
     mean(&v)
 }
 
-/// Writes `F.csv`, `F_tasks.csv` and `F.md` into `dir` (F: the figure's name).
+/// The plot of a result: means and 95 % bands per n.
+#[must_use]
+pub fn chart(result: &BootstrapResult) -> BootstrapChart {
+    let z = result.zero_ffwd_mse;
+    let m = result.reps.first().map_or(0, |r| r.test_mse.len());
+    let stat = |n: usize, v: &[f64]| Stat {
+        n: n as f64,
+        mean: mean(v),
+        half: confidence_95(v),
+    };
+    let test = (0..m)
+        .map(|n| {
+            let v: Vec<f64> = result.reps.iter().map(|r| r.test_mse[n] / z).collect();
+            stat(n, &v)
+        })
+        .collect();
+    let rollouts = (1..m)
+        .map(|n| {
+            let v: Vec<f64> = result
+                .reps
+                .iter()
+                .map(|r| r.tasks[n - 1].rollouts as f64)
+                .collect();
+            stat(n, &v)
+        })
+        .collect();
+    let reps = result.reps.len();
+    BootstrapChart {
+        title: format!("{} — {reps} repetitions", result.figure.title),
+        test,
+        rollouts,
+        mean_label: format!(
+            "mean of {reps} repetition{}",
+            if reps == 1 { "" } else { "s" }
+        ),
+    }
+}
+
+/// Writes `F.csv`, `F_tasks.csv`, `F.md`, `F.svg` and `F.png` into `dir` (F: the figure's name).
 pub fn write(result: &BootstrapResult, dir: &Path) -> anyhow::Result<String> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let name = result.figure.name;
@@ -315,6 +356,7 @@ pub fn write(result: &BootstrapResult, dir: &Path) -> anyhow::Result<String> {
         .with_context(|| format!("cannot write {name}_tasks.csv"))?;
     let summary = summary(result);
     std::fs::write(file(".md"), &summary).with_context(|| format!("cannot write {name}.md"))?;
+    crate::plot::save_or_warn(&chart(result), dir, name)?;
     Ok(summary)
 }
 

@@ -9,7 +9,9 @@
 //!   `kind` ∈ `target` (the reference's tip), `zero` (zero feed-forward),
 //!   `learned` (PS(τ) after `samples` samples; `samples` is 0 for the other
 //!   two), `t` in s, `x`, `y` the tip in m (shoulder at the origin, y up);
-//! * `fig5.md` — the tip's RMS distance from the target per panel, in mm.
+//! * `fig5.md` — the tip's RMS distance from the target per panel, in mm;
+//! * `fig5.svg`, `fig5.png` — the 3 × 3 panel: rows zero feed-forward, 2 and
+//!   10 samples; columns the shapes; target dashed, played solid.
 
 use std::path::Path;
 
@@ -40,12 +42,13 @@ pub fn run(robot: Arm2Robot, load_kg: f64, seed: u64) -> anyhow::Result<Vec<Pane
     })
 }
 
-/// Writes `fig5.csv` and `fig5.md` into `dir`; returns the summary.
+/// Writes `fig5.csv`, `fig5.md` and the plot into `dir`; returns the summary.
 pub fn write(panels: &[Panel], load_kg: f64, seed: u64, dir: &Path) -> anyhow::Result<String> {
     paths::write(
         panels,
         "fig5",
         &["x", "y"],
+        [0, 1],
         &format!("Fig. 5c–k — arm2 tip paths at {load_kg} kg (memory seed {seed})"),
         &SAMPLES,
         dir,

@@ -10,7 +10,9 @@
 //!   θ* was optimised for (`none` for zero feed-forward), `shape` the index
 //!   it was played on (1–100), `mse` the joint-space tracking MSE (rad²);
 //! * `fig6.md` — per θ*: its MSE on its own shape, where it is best, and on
-//!   how many shapes it is worse than zero feed-forward.
+//!   how many shapes it is worse than zero feed-forward;
+//! * `fig6.svg`, `fig6.png` — every curve's MSE against the shape played
+//!   (log scale), a marker on each θ*'s own shape.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -22,6 +24,7 @@ use skillmem_shared::dmp::Theta;
 use skillmem_shared::task::Task;
 
 use super::local::factory;
+use crate::plot::transfer::{Curve, TransferChart};
 use crate::skill::Skill;
 use crate::skills::arm2::arm2_spec;
 
@@ -86,7 +89,36 @@ pub fn run(load_kg: f64, settings: &PlantSettings) -> anyhow::Result<Fig6Result>
     })
 }
 
-/// Writes `fig6.csv` and `fig6.md` into `dir`; returns the summary.
+/// The plot: zero feed-forward and each θ*, MSE per shape.
+#[must_use]
+pub fn chart(result: &Fig6Result) -> TransferChart {
+    let points = |m: &[f64]| -> Vec<(f64, f64)> {
+        m.iter()
+            .enumerate()
+            .map(|(i, v)| ((i + 1) as f64, *v))
+            .collect()
+    };
+    let mut curves = vec![Curve {
+        label: "zero feed-forward".into(),
+        own: None,
+        points: points(&result.zero),
+    }];
+    curves.extend(result.optimized.iter().map(|(index, _, m)| Curve {
+        label: format!("θ* optimised for #{index}"),
+        own: Some(*index),
+        points: points(m),
+    }));
+    TransferChart {
+        title: format!(
+            "Fig. 6 — one optimised feed-forward on all 100 shapes, arm2 at {} kg",
+            result.load_kg
+        ),
+        y_desc: "joint tracking MSE (rad²)".into(),
+        curves,
+    }
+}
+
+/// Writes `fig6.csv`, `fig6.md` and the plot into `dir`; returns the summary.
 pub fn write(result: &Fig6Result, dir: &Path) -> anyhow::Result<String> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let mut csv = String::from("optimized_for,shape,mse\n");
@@ -130,5 +162,6 @@ pub fn write(result: &Fig6Result, dir: &Path) -> anyhow::Result<String> {
         )?;
     }
     std::fs::write(dir.join("fig6.md"), &s).context("cannot write fig6.md")?;
+    crate::plot::save_or_warn(&chart(result), dir, "fig6")?;
     Ok(s)
 }

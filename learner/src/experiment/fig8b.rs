@@ -12,7 +12,8 @@
 //!   many it ran, `diverged` whether the error ever grew past twice the best
 //!   (the divergence guard halved the gains);
 //! * `fig8b.md` — the grid as a table of `final_mse / PIDF-only` and the
-//!   choice of defaults it supports.
+//!   choice of defaults it supports;
+//! * `fig8b.svg`, `fig8b.png` — the same grid as a heat map.
 //!
 //! Cells run in parallel threads, each with its own in-process runner.
 
@@ -24,6 +25,7 @@ use skillmem_robots::robot::affetto::AffettoRobot;
 use skillmem_shared::task::Task;
 
 use super::local::LocalRunner;
+use crate::plot::grid::{GridCell, GridChart};
 use crate::skill::Skill;
 use crate::skills::affetto::affetto_spec;
 
@@ -103,7 +105,44 @@ pub fn run(
     Ok((delay.seconds, cells))
 }
 
-/// Writes `fig8b.csv` and `fig8b.md` into `dir`; returns the summary.
+/// The heat map: rows the windows, columns the factors, cells best MSE /
+/// PIDF-only (rollouts, `*` diverged).
+#[must_use]
+pub fn chart(config: &Fig8bConfig, delay_s: f64, cells: &[Cell]) -> GridChart {
+    let row = |w: usize| config.windows.iter().position(|&x| x == w);
+    let col = |f: f64| config.factors.iter().position(|&x| x == f);
+    GridChart {
+        title: "Fig. 8b — ILC's best MSE / PIDF-only (rollouts)".into(),
+        subtitle: format!(
+            "Affetto, shape s = {:.4}, T = {} s; delay {:.0} ms; * = divergence guard fired",
+            config.task.0[0],
+            config.task.0[1],
+            delay_s * 1e3
+        ),
+        cols: (
+            format!("gain factor (× {BASE_GAIN_KPA_PER_PCT} kPa/%)"),
+            config.factors.iter().map(|f| f.to_string()).collect(),
+        ),
+        rows: (
+            "Gaussian window (control steps)".into(),
+            config.windows.iter().map(|w| w.to_string()).collect(),
+        ),
+        cells: cells
+            .iter()
+            .filter_map(|c| {
+                Some(GridCell {
+                    row: row(c.window)?,
+                    col: col(c.factor)?,
+                    ratio: c.final_mse / c.zero_mse,
+                    count: c.rollouts,
+                    flagged: c.diverged,
+                })
+            })
+            .collect(),
+    }
+}
+
+/// Writes `fig8b.csv`, `fig8b.md` and the plot into `dir`; returns the summary.
 pub fn write(
     config: &Fig8bConfig,
     delay_s: f64,
@@ -168,5 +207,6 @@ pub fn write(
         )?;
     }
     std::fs::write(dir.join("fig8b.md"), &s).context("cannot write fig8b.md")?;
+    crate::plot::save_or_warn(&chart(config, delay_s, cells), dir, "fig8b")?;
     Ok(s)
 }

@@ -11,7 +11,10 @@
 //!   (`kind` ∈ `target`, `zero`, `learned`; `samples` 0 for target and zero;
 //!   the hand in m, base frame: x forward, y left, z up; the paths lie in the
 //!   plane x = 0.20 m);
-//! * `fig8ck.md` — the hand's RMS distance from the target per panel, in mm.
+//! * `fig8ck.md` — the hand's RMS distance from the target per panel, in mm;
+//! * `fig8ck.svg`, `fig8ck.png` — the 3 × 3 panel in the paths' plane (y
+//!   left, z up, seen from the front): rows zero feed-forward, 2 and 20
+//!   samples; columns the shapes.
 
 use std::path::Path;
 
@@ -42,12 +45,13 @@ pub fn run(duration_s: f64, seed: u64) -> anyhow::Result<Vec<Panel>> {
     })
 }
 
-/// Writes `fig8ck.csv` and `fig8ck.md` into `dir`; returns the summary.
+/// Writes `fig8ck.csv`, `fig8ck.md` and the plot into `dir`; returns the summary.
 pub fn write(panels: &[Panel], duration_s: f64, seed: u64, dir: &Path) -> anyhow::Result<String> {
     paths::write(
         panels,
         "fig8ck",
         &["x", "y", "z"],
+        [1, 2],
         &format!("Fig. 8c–k — Affetto hand paths, T = {duration_s} s (memory seed {seed})"),
         &SAMPLES,
         dir,

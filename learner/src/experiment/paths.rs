@@ -22,6 +22,7 @@ use skillmem_shared::task::Task;
 
 use super::bootstrap::splitmix64;
 use super::local::LocalRunner;
+use crate::plot::paths::{PathCell, PathsChart};
 use crate::runner::RolloutRunner;
 use crate::skill::{Skill, SkillSpec};
 
@@ -131,12 +132,75 @@ pub fn run<R: Robot>(p: PathSpec<'_, R>) -> anyhow::Result<Vec<Panel>> {
     Ok(panels)
 }
 
-/// Writes `<name>.csv` (`shape,samples,kind,t,` then `axes`) and `<name>.md`
-/// (the RMS distance per panel, mm, under `title`) into `dir`; returns the summary.
+/// The plot: a row for zero feed-forward and one per sample count, a column
+/// per shape; the paths projected on the coordinates `plane` (indices into
+/// a point, named by `axes`).
+#[must_use]
+pub fn chart(
+    panels: &[Panel],
+    axes: &[&str],
+    plane: [usize; 2],
+    title: &str,
+    samples: &[usize],
+) -> PathsChart {
+    let project = |path: &[(f64, Vec<f64>)]| -> Vec<(f64, f64)> {
+        path.iter()
+            .map(|(_, p)| (p[plane[0]], p[plane[1]]))
+            .collect()
+    };
+    let find = |shape: usize, n: usize, kind: &str| {
+        panels
+            .iter()
+            .find(|p| p.shape == shape && p.samples == n && p.kind == kind)
+    };
+    let row_samples: Vec<usize> = std::iter::once(0).chain(samples.iter().copied()).collect();
+    let cells = row_samples
+        .iter()
+        .map(|&n| {
+            SHAPES
+                .iter()
+                .map(|&shape| {
+                    let kind = if n == 0 { "zero" } else { "learned" };
+                    let played = find(shape, n, kind);
+                    PathCell {
+                        target: find(shape, 0, "target")
+                            .map_or_else(Vec::new, |p| project(&p.path)),
+                        played: played.map_or_else(Vec::new, |p| project(&p.path)),
+                        rms_mm: played.map_or(f64::NAN, |p| p.rms_m * 1e3),
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    PathsChart {
+        title: format!("{title}: target (dashed) and played"),
+        axes: [
+            format!("{} (m)", axes[plane[0]]),
+            format!("{} (m)", axes[plane[1]]),
+        ],
+        rows: row_samples
+            .iter()
+            .map(|&n| {
+                if n == 0 {
+                    "zero ffwd".to_string()
+                } else {
+                    format!("PS(τ) after {n}")
+                }
+            })
+            .collect(),
+        cols: SHAPES.iter().map(|s| format!("#{s}")).collect(),
+        cells,
+    }
+}
+
+/// Writes `<name>.csv` (`shape,samples,kind,t,` then `axes`), `<name>.md`
+/// (the RMS distance per panel, mm, under `title`) and the plot
+/// (`<name>.svg`, `<name>.png`, see [`chart`]) into `dir`; returns the summary.
 pub fn write(
     panels: &[Panel],
     name: &str,
     axes: &[&str],
+    plane: [usize; 2],
     title: &str,
     samples: &[usize],
     dir: &Path,
@@ -179,5 +243,6 @@ pub fn write(
     }
     std::fs::write(dir.join(format!("{name}.md")), &s)
         .with_context(|| format!("cannot write {name}.md"))?;
+    crate::plot::save_or_warn(&chart(panels, axes, plane, title, samples), dir, name)?;
     Ok(s)
 }

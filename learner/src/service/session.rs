@@ -13,7 +13,7 @@ use std::sync::{Mutex, PoisonError};
 use std::time::Duration;
 
 use anyhow::Context;
-use skillmem_shared::dmp::{MapCache, Theta};
+use skillmem_shared::dmp::{DmpConfig, MapCache, Theta};
 use skillmem_shared::model::ElmModel;
 use skillmem_shared::msg::NodeId;
 use skillmem_shared::task::Task;
@@ -21,6 +21,7 @@ use skillmem_shared::task::Task;
 use super::edges::{EdgeLink, RemoteRunner};
 use super::learner::LearnerService;
 use crate::optimize::optimize;
+use crate::record::Recorder;
 use crate::runner::RolloutRunner;
 use crate::skill::TaskReport;
 
@@ -49,12 +50,15 @@ fn join_all(
     Ok(())
 }
 
-/// Learns `tasks` with `edges`; `progress` is called after each consolidation.
+/// Learns `tasks` with `edges`; `progress` is called after each
+/// consolidation. With a `recorder`, every rollout (on its edge's channels)
+/// and every consolidated task go into its MCAP file.
 pub fn train(
     service: &LearnerService,
     tasks: Vec<Task>,
     edges: &[NodeId],
     progress: &(dyn Fn(&NodeId, &TaskReport) + Sync),
+    recorder: Option<&Recorder>,
 ) -> anyhow::Result<SessionResult> {
     anyhow::ensure!(!edges.is_empty(), "no edge to train with");
     let queue = Mutex::new(tasks.into_iter().collect::<VecDeque<_>>());
@@ -65,12 +69,8 @@ pub fn train(
     };
     // A skill whose delay comes from a probe measures it first, on the first edge.
     if lock(service.skill()).needs_probe() {
-        let mut runner = RemoteRunner {
-            link: service.link().clone(),
-            edge: edges[0].clone(),
-            dmp: dmp.clone(),
-        };
-        let d = lock(service.skill()).probe_delay(&mut runner)?;
+        let mut runner = remote(service.link(), &edges[0], &dmp, recorder);
+        let d = lock(service.skill()).probe_delay(runner.as_mut())?;
         tracing::info!("delay probe on {}: {d:?}", edges[0]);
     }
     std::thread::scope(|scope| {
@@ -79,11 +79,7 @@ pub fn train(
             .map(|edge| {
                 let (queue, result, ilc, dmp) = (&queue, &result, &ilc, &dmp);
                 scope.spawn(move || -> anyhow::Result<()> {
-                    let mut runner = RemoteRunner {
-                        link: service.link().clone(),
-                        edge: edge.clone(),
-                        dmp: dmp.clone(),
-                    };
+                    let mut runner = remote(service.link(), edge, dmp, recorder);
                     let mut maps = MapCache::new(dmp.clone());
                     loop {
                         let Some(task) = lock(queue).pop_front() else {
@@ -91,7 +87,7 @@ pub fn train(
                         };
                         let (theta0, prior) = lock(service.skill()).begin_task(&task)?;
                         let outcome =
-                            optimize(&mut runner, &task, theta0, ilc, &mut maps, prior)
+                            optimize(runner.as_mut(), &task, theta0, ilc, &mut maps, prior)
                                 .with_context(|| format!("training task {:?} on {edge}", task.0))?;
                         let (report, snapshot) = {
                             let mut s = lock(service.skill());
@@ -102,6 +98,9 @@ pub fn train(
                         service.greet_new_edges(Duration::ZERO);
                         progress(edge, &report);
                         let mut r = lock(result);
+                        if let Some(rec) = recorder {
+                            rec.session_task(r.reports.len() + 1, edge.as_str(), &report);
+                        }
                         r.reports.push((edge.clone(), report));
                         r.snapshots.push(snapshot);
                     }
@@ -115,13 +114,33 @@ pub fn train(
     Ok(r)
 }
 
+/// The runner of `edge`, recorded when there is a `recorder`.
+fn remote<'a>(
+    link: &std::sync::Arc<EdgeLink>,
+    edge: &NodeId,
+    dmp: &DmpConfig,
+    recorder: Option<&'a Recorder>,
+) -> Box<dyn RolloutRunner + Send + 'a> {
+    let runner = Box::new(RemoteRunner {
+        link: link.clone(),
+        edge: edge.clone(),
+        dmp: dmp.clone(),
+    });
+    match recorder {
+        Some(r) => r.edge_runner(edge.as_str(), runner),
+        None => runner,
+    }
+}
+
 /// Joint MSE of every `(model, task)` pair with θ = model.PS(τ), spread over
-/// `edges`; `mse[i][k]` for `models[i]` and `tasks[k]`.
+/// `edges`; `mse[i][k]` for `models[i]` and `tasks[k]`; with a `recorder`,
+/// every rollout is recorded.
 pub fn evaluate(
     link: &std::sync::Arc<EdgeLink>,
     edges: &[NodeId],
     models: &[ElmModel],
     tasks: &[Task],
+    recorder: Option<&Recorder>,
 ) -> anyhow::Result<Vec<Vec<f64>>> {
     let jobs: Mutex<VecDeque<(usize, usize)>> = Mutex::new(
         (0..models.len())
@@ -141,11 +160,7 @@ pub fn evaluate(
                         };
                         let model = &models[i];
                         let theta: Theta = model.predict(&tasks[k])?;
-                        let mut runner = RemoteRunner {
-                            link: link.clone(),
-                            edge: edge.clone(),
-                            dmp: model.dmp.clone(),
-                        };
+                        let mut runner = remote(link, edge, &model.dmp, recorder);
                         let mse = runner.rollout(&tasks[k], &theta)?.mse();
                         lock(out)[i][k] = mse;
                     }
