@@ -2,11 +2,15 @@
 //!
 //! [`run`] picks the robot model by the configured plant
 //! ([`skillmem_robots::kind::PlantKind::visit`]) and
-//! runs [`run_robot`], which is generic over [`Robot`]. The comms thread owns
-//! the zenoh session ([`skillmem_transport::Node`]) and everything that
-//! allocates: it turns a [`RolloutCommand`] (τ, θ) into a fully built [`Job`]
+//! runs [`run_robot`], which is generic over [`Robot`]. Everything that
+//! allocates stays off the control thread. The command subscriber's callback
+//! (on zenoh's receiving thread, so that a command costs no thread hand-off)
+//! turns a [`RolloutCommand`] (τ, θ) into a fully built [`Job`]
 //! ([`JobBuilder`]: reference from the robot model, θ decoded at the control
-//! rate), hands it to the control thread, and publishes the finished record
+//! rate) and hands it to the control thread, or publishes the refusal. The
+//! comms thread owns the zenoh session ([`skillmem_transport::Node`]),
+//! shares the comms state with that callback under a mutex (never held
+//! across a put of status or telemetry), and publishes each finished record
 //! as a [`RolloutReport`] (a rollout ended by a plant fault as a failed one,
 //! with the fault). It also keeps the local copy of the skill
 //! memory (model versions from the learner; the latest one queried at start
@@ -51,7 +55,6 @@ use crate::rt::scheduling::request_realtime;
 use crate::timing::TimingStats;
 
 enum Event {
-    Command(Result<RolloutCommand, WireError>),
     Model(Result<ElmModel, WireError>),
     Exec(Result<ExecRequest, WireError>, Responder<RolloutReport>),
 }
@@ -129,13 +132,45 @@ pub fn run_robot<R: Robot>(
     }));
 
     let (tx, rx) = mpsc::channel::<Event>();
-    let records = node.publisher(&keys::rollout_report(&skill, &id), Qos::Reliable)?;
+    let records = Arc::new(node.publisher(&keys::rollout_report(&skill, &id), Qos::Reliable)?);
     let telemetry = node.publisher(&keys::telemetry(&skill, &id), Qos::Telemetry)?;
+    let comms_side = Arc::new(Mutex::new(Comms {
+        id: id.clone(),
+        builder: JobBuilder::new(robot),
+        comms,
+        pending: VecDeque::new(),
+        exec_waiting: HashMap::new(),
+        next_exec: 1,
+        in_flight: 0,
+        last_timing: Default::default(),
+        model: None,
+        timing: TimingStats::new(period_us),
+        last_fault: None,
+        plant_counters,
+        control_thread: control.thread().clone(),
+    }));
+    // A command is handled in the subscriber's callback: decoded, checked,
+    // built into a job and handed to the control thread there (or refused
+    // there), without a hop to this thread, which is woken only when the
+    // status changed (busy), to push it.
     let _cmd = {
-        let (tx, wake) = (tx.clone(), comms_thread.clone());
-        node.subscribe(&keys::rollout_command(&skill, &id), move |m| {
-            let _ = tx.send(Event::Command(m));
-            wake.unpark();
+        let (comms_side, records, wake, counters) = (
+            comms_side.clone(),
+            records.clone(),
+            comms_thread.clone(),
+            counters.clone(),
+        );
+        node.subscribe(&keys::rollout_command(&skill, &id), move |m| match m {
+            Ok(cmd) => {
+                let mut c = lock(&comms_side);
+                let before = c.headline(&counters);
+                c.on_command(cmd, &records);
+                c.pump(&records);
+                if c.headline(&counters) != before {
+                    wake.unpark();
+                }
+            }
+            Err(e) => tracing::warn!("undecodable rollout command: {e}"),
         })?
     };
     let _model = {
@@ -162,26 +197,11 @@ pub fn run_robot<R: Robot>(
     let status_changes = node.json_publisher(&keys::status(&skill, &id))?;
     let _token = node.token(&keys::alive_edge(&skill, &id))?;
 
-    let mut comms_side = Comms {
-        id: id.clone(),
-        builder: JobBuilder::new(robot),
-        comms,
-        pending: VecDeque::new(),
-        exec_waiting: HashMap::new(),
-        next_exec: 1,
-        in_flight: 0,
-        last_timing: Default::default(),
-        model: None,
-        timing: TimingStats::new(period_us),
-        last_fault: None,
-        plant_counters,
-        control_thread: control.thread().clone(),
-    };
     // A late joiner asks for the latest model (bounded; the learner also
     // republishes when it sees a new edge).
     if let Ok(replies) = node.query(&keys::model_latest(&skill), &(), Duration::from_millis(300)) {
         for m in replies.into_iter().flatten() {
-            comms_side.on_model(m);
+            lock(&comms_side).on_model(m);
         }
     }
 
@@ -193,7 +213,7 @@ pub fn run_robot<R: Robot>(
         let event = match rx.try_recv() {
             Ok(e) => Ok(e),
             Err(TryRecvError::Empty) => {
-                if comms_side.comms.done.is_empty() {
+                if lock(&comms_side).comms.done.is_empty() {
                     std::thread::park_timeout(IDLE_POLL);
                 }
                 rx.try_recv().map_err(|e| match e {
@@ -203,35 +223,50 @@ pub fn run_robot<R: Robot>(
             }
             Err(TryRecvError::Disconnected) => Err(RecvTimeoutError::Disconnected),
         };
-        match event {
-            Ok(Event::Command(Ok(cmd))) => comms_side.on_command(cmd, &records),
-            Ok(Event::Command(Err(e))) => tracing::warn!("undecodable rollout command: {e}"),
-            Ok(Event::Model(Ok(m))) => comms_side.on_model(m),
-            Ok(Event::Model(Err(e))) => tracing::warn!("undecodable model: {e}"),
-            Ok(Event::Exec(Ok(req), responder)) => comms_side.on_exec(req, responder),
-            Ok(Event::Exec(Err(e), responder)) => {
-                let _ = responder.reply_err(&format!("bad exec request: {e}"));
-            }
-            Err(RecvTimeoutError::Timeout) => {}
-            Err(RecvTimeoutError::Disconnected) => break,
-        }
-        comms_side.pump(&records);
         let second = last_telemetry.elapsed() >= Duration::from_secs(1);
-        if second {
+        // The comms state is shared with the command callback: held for the
+        // bookkeeping only, never across a put of telemetry or status.
+        let (now, timing, update) = {
+            let mut c = lock(&comms_side);
+            match event {
+                Ok(Event::Model(Ok(m))) => c.on_model(m),
+                Ok(Event::Model(Err(e))) => tracing::warn!("undecodable model: {e}"),
+                Ok(Event::Exec(Ok(req), responder)) => c.on_exec(req, responder),
+                Ok(Event::Exec(Err(e), responder)) => {
+                    let _ = responder.reply_err(&format!("bad exec request: {e}"));
+                }
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => break,
+            }
+            c.pump(&records);
+            let timing = second.then(|| {
+                let t = c.timing.snapshot(&counters);
+                c.last_timing = t;
+                t
+            });
+            let now = c.headline(&counters);
+            let update = (second || published != Some(now)).then(|| StatusUpdate {
+                timing: c.last_timing,
+                last_fault: c.last_fault.clone(),
+                sensor_packets: c
+                    .plant_counters
+                    .as_ref()
+                    .map(|p| p.packets.load(Ordering::Relaxed)),
+            });
+            (now, timing, update)
+        };
+        if let Some(t) = timing {
             last_telemetry = Instant::now();
-            let timing = comms_side.timing.snapshot(&counters);
-            comms_side.last_timing = timing;
-            let _ = telemetry.put(&timing);
+            let _ = telemetry.put(&t);
         }
-        let now = comms_side.headline(&counters);
-        let changed = published != Some(now);
-        if second || changed {
+        if let Some(u) = update {
+            let changed = published != Some(now);
             let json = status.lock().ok().and_then(|mut s| {
                 now.write_to(&mut s);
-                s.timing = comms_side.last_timing;
-                s.last_fault.clone_from(&comms_side.last_fault);
-                if let Some(c) = &comms_side.plant_counters {
-                    s.sensor_packets = c.packets.load(Ordering::Relaxed);
+                s.timing = u.timing;
+                s.last_fault = u.last_fault;
+                if let Some(p) = u.sensor_packets {
+                    s.sensor_packets = p;
                 }
                 // Pushed on change, not for timing alone (that is telemetry).
                 changed.then(|| wire::to_json(&*s).ok()).flatten()
@@ -249,6 +284,17 @@ pub fn run_robot<R: Robot>(
     drop((_cmd, _model, _exec, _status, _token));
     let _ = node.close();
     Ok(())
+}
+
+/// What the status takes from the comms state besides the headline.
+struct StatusUpdate {
+    timing: skillmem_shared::msg::LoopTiming,
+    last_fault: Option<String>,
+    sensor_packets: Option<u64>,
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 /// The part of the status whose changes are pushed on `status/<id>`.

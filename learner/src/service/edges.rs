@@ -6,7 +6,7 @@
 //! subscriber (`edge/*/record`) and are routed by [`RolloutId`] to the thread
 //! that waits for them. Live edges come from liveliness tokens.
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::{BTreeSet, HashMap, VecDeque};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc;
 use std::sync::{Arc, Condvar, Mutex, MutexGuard, PoisonError};
@@ -200,14 +200,14 @@ impl EdgeLink {
         Ok(p)
     }
 
-    /// Runs τ with θ on `edge` and waits for the record.
-    pub fn rollout(
+    /// Sends τ with θ to `edge`; [`EdgeLink::wait`] takes its record.
+    pub fn send(
         &self,
         edge: &NodeId,
         task: &Task,
         theta: &Theta,
         dmp: &DmpConfig,
-    ) -> Result<RolloutRecord, RemoteError> {
+    ) -> Result<Pending, RemoteError> {
         let publisher = self.publisher(edge)?;
         let id = RolloutId {
             session: self.session,
@@ -225,6 +225,16 @@ impl EdgeLink {
             lock(&self.shared.waiting).remove(&id);
             return Err(e.into());
         }
+        Ok(Pending {
+            id,
+            edge: edge.clone(),
+            rx,
+        })
+    }
+
+    /// Waits (at most the link's time-out) for a sent rollout's record.
+    pub fn wait(&self, pending: Pending) -> Result<RolloutRecord, RemoteError> {
+        let Pending { id, edge, rx } = pending;
         let report = rx.recv_timeout(self.timeout).map_err(|_| {
             lock(&self.shared.waiting).remove(&id);
             RemoteError::Timeout {
@@ -236,12 +246,63 @@ impl EdgeLink {
         *lock(&self.shared.rollouts).entry(edge.clone()).or_insert(0) += 1;
         match report.outcome {
             RolloutOutcome::Done(record) => Ok(record),
-            RolloutOutcome::Failed(reason) => Err(RemoteError::Refused {
-                edge: edge.clone(),
-                reason,
-            }),
+            RolloutOutcome::Failed(reason) => Err(RemoteError::Refused { edge, reason }),
         }
     }
+
+    /// Runs τ with θ on `edge` and waits for the record.
+    pub fn rollout(
+        &self,
+        edge: &NodeId,
+        task: &Task,
+        theta: &Theta,
+        dmp: &DmpConfig,
+    ) -> Result<RolloutRecord, RemoteError> {
+        let pending = self.send(edge, task, theta, dmp)?;
+        self.wait(pending)
+    }
+
+    /// Runs the jobs that `next` hands out (index, τ, θ) on `edge`, keeping
+    /// up to [`PIPELINE_DEPTH`] commands in flight, and gives each result to
+    /// `done` with its index, in the order sent. The edge queues what it
+    /// receives and runs it back to back, so that the hop and the building
+    /// of the next job overlap the current rollout instead of adding to it.
+    pub fn pipeline<'j>(
+        &self,
+        edge: &NodeId,
+        dmp: &DmpConfig,
+        mut next: impl FnMut() -> Option<(usize, &'j Task, &'j Theta)>,
+        mut done: impl FnMut(usize, Result<RolloutRecord, RemoteError>),
+    ) {
+        let mut in_flight = VecDeque::with_capacity(PIPELINE_DEPTH);
+        loop {
+            while in_flight.len() < PIPELINE_DEPTH {
+                let Some((i, task, theta)) = next() else {
+                    break;
+                };
+                match self.send(edge, task, theta, dmp) {
+                    Ok(p) => in_flight.push_back((i, p)),
+                    Err(e) => done(i, Err(e)),
+                }
+            }
+            let Some((i, p)) = in_flight.pop_front() else {
+                return;
+            };
+            done(i, self.wait(p));
+        }
+    }
+}
+
+/// Commands kept in flight per edge by [`EdgeLink::pipeline`]: two would
+/// cover the hop; a few more absorb the jitter of a loaded machine.
+pub const PIPELINE_DEPTH: usize = 4;
+
+/// A rollout sent and not yet reported ([`EdgeLink::send`]).
+#[derive(Debug)]
+pub struct Pending {
+    id: RolloutId,
+    edge: NodeId,
+    rx: mpsc::Receiver<RolloutReport>,
 }
 
 /// The rollout runner of one edge.
@@ -260,6 +321,29 @@ impl RolloutRunner for RemoteRunner {
             .rollout(&self.edge, task, theta, &self.dmp)
             .map_err(|e| RunnerError(Box::new(e)))
     }
+
+    /// Pipelined on the edge ([`EdgeLink::pipeline`]).
+    fn rollout_many(&mut self, jobs: &[(Task, Theta)]) -> Vec<Result<RolloutRecord, RunnerError>> {
+        let mut results: Vec<Option<Result<RolloutRecord, RunnerError>>> =
+            jobs.iter().map(|_| None).collect();
+        let mut queue = jobs.iter().enumerate();
+        self.link.pipeline(
+            &self.edge,
+            &self.dmp,
+            || queue.next().map(|(i, (t, th))| (i, t, th)),
+            |i, r| results[i] = Some(r.map_err(|e| RunnerError(Box::new(e)))),
+        );
+        collect(results)
+    }
+}
+
+fn collect(
+    results: Vec<Option<Result<RolloutRecord, RunnerError>>>,
+) -> Vec<Result<RolloutRecord, RunnerError>> {
+    results
+        .into_iter()
+        .map(|r| r.unwrap_or_else(|| Err(RunnerError("rollout not run".into()))))
+        .collect()
 }
 
 /// Idle edges shared by several runners.
@@ -322,7 +406,8 @@ impl RolloutRunner for PooledRunner {
         self.run_one(task, theta)
     }
 
-    /// One worker per pool edge takes the next job and whichever edge is idle.
+    /// One worker per idle pool edge holds its edge for the batch and keeps
+    /// it busy with the next jobs, pipelined ([`EdgeLink::pipeline`]).
     fn rollout_many(&mut self, jobs: &[(Task, Theta)]) -> Vec<Result<RolloutRecord, RunnerError>> {
         let workers = lock(&self.pool.idle).len().clamp(1, jobs.len().max(1));
         let next = AtomicU64::new(0);
@@ -330,22 +415,26 @@ impl RolloutRunner for PooledRunner {
             jobs.iter().map(|_| Mutex::new(None)).collect();
         std::thread::scope(|s| {
             for _ in 0..workers {
-                s.spawn(|| loop {
-                    let i = next.fetch_add(1, Ordering::Relaxed) as usize;
-                    let Some((task, theta)) = jobs.get(i) else {
-                        break;
-                    };
-                    *lock(&results[i]) = Some(self.run_one(task, theta));
+                s.spawn(|| {
+                    let edge = self.pool.take();
+                    self.link.pipeline(
+                        &edge,
+                        &self.dmp,
+                        || {
+                            let i = next.fetch_add(1, Ordering::Relaxed) as usize;
+                            jobs.get(i).map(|(t, th)| (i, t, th))
+                        },
+                        |i, r| *lock(&results[i]) = Some(r.map_err(|e| RunnerError(Box::new(e)))),
+                    );
+                    self.pool.give(edge);
                 });
             }
         });
-        results
-            .into_iter()
-            .map(|r| {
-                r.into_inner()
-                    .unwrap_or_else(PoisonError::into_inner)
-                    .unwrap_or_else(|| Err(RunnerError("rollout not run".into())))
-            })
-            .collect()
+        collect(
+            results
+                .into_iter()
+                .map(|r| r.into_inner().unwrap_or_else(PoisonError::into_inner))
+                .collect(),
+        )
     }
 }

@@ -48,7 +48,9 @@ impl Handle {
 /// Delivery of a publisher.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Qos {
-    /// Commands, records, models: block rather than drop.
+    /// Commands, records, models: block rather than drop, and sent at once
+    /// (zenoh's `express`: not held back to be batched with later
+    /// messages; each of these is a round trip somebody waits on).
     Reliable,
     /// Telemetry: drop under congestion.
     Telemetry,
@@ -159,14 +161,15 @@ impl Node {
         topic: &Topic<M>,
         qos: Qos,
     ) -> Result<Publisher<M>, TransportError> {
-        let cc = match qos {
-            Qos::Reliable => CongestionControl::Block,
-            Qos::Telemetry => CongestionControl::Drop,
+        let (cc, express) = match qos {
+            Qos::Reliable => (CongestionControl::Block, true),
+            Qos::Telemetry => (CongestionControl::Drop, false),
         };
         let inner = self
             .session
             .declare_publisher(topic.key().to_string())
             .congestion_control(cc)
+            .express(express)
             .wait()
             .map_err(z)?;
         Ok(Publisher {
