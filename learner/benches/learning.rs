@@ -36,6 +36,7 @@ fn record(dof: usize, len: usize, period: f64) -> RolloutRecord {
         q: Signal::from_channels(&q, period).expect("equal"),
         u_ffwd: Signal::zeros(dof, len, period),
         u_fb: Signal::zeros(dof, len, period),
+        pressure: None,
         stats: RolloutStats::default(),
     }
 }

@@ -311,6 +311,7 @@ mod tests {
             q: Signal::from_channels(&[q], 0.02).expect("one channel"),
             u_ffwd: Signal::from_channels(&[u], 0.02).expect("one channel"),
             u_fb: Signal::zeros(1, n, 0.02),
+            pressure: None,
             stats: skillmem_shared::rollout::RolloutStats::default(),
         }
     }

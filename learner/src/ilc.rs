@@ -116,6 +116,7 @@ mod tests {
             q: Signal::zeros(1, n, 0.02),
             u_ffwd: Signal::from_channels(&[vec![1.0; n]], 0.02).expect("one channel"),
             u_fb: Signal::zeros(1, n, 0.02),
+            pressure: None,
             stats: RolloutStats::default(),
         };
         let gains = IlcGains {

@@ -7,13 +7,15 @@
 //! | topic | one message per | fields |
 //! |---|---|---|
 //! | `/<robot>/q_ref`, `/<robot>/q`, `/<robot>/u_ffwd`, `/<robot>/u_fb` | rollout | `rep` (`null` for the zero feed-forward baseline and outside experiments), `rollout` (1, 2, … over the run), `task`, `mse`, `period_s`, `values` (one array per DOF) |
+//! | `/<robot>/pressure` | rollout of a plant that senses pressures (Affetto) | the same; `values` one array per chamber `[p_a1, p_b1, p_a2, …]`, kPa |
 //! | `/learner/task` | consolidated training task | `rep` (`null` outside experiments), `n`, `edge` (`null` in process), `task`, `rollouts`, `first_mse`, `best_mse`, `stop`, `delay_s`, `delay_source`, `model_version` |
 //!
 //! `<robot>` is the edge that ran the rollout (`train`, `demo`: one set of
 //! channels per robot), or the skill's name for the in-process models of
 //! the experiments.
 //!
-//! Units are the skill's (arm2: rad and N·m; Affetto: % of range and kPa).
+//! Units are the skill's (arm2: rad and N·m; Affetto: % of range and kPa;
+//! pressures in kPa).
 //! A skill with a delay probe (Affetto) also records the probe's rollouts,
 //! as ordinary rollouts of the repetition whose first task ran it.
 //! The rollouts arrive from runners (in process, or records that came back
@@ -39,8 +41,9 @@ use skillmem_shared::task::Task;
 use crate::runner::{RolloutRunner, RunnerError};
 use crate::skill::TaskReport;
 
-/// The signal families of a rollout, each a channel.
-const SIGNALS: [&str; 4] = ["q_ref", "q", "u_ffwd", "u_fb"];
+/// The signal families of a rollout, each a channel; the last only where
+/// the plant senses pressures.
+const SIGNALS: [&str; 5] = ["q_ref", "q", "u_ffwd", "u_fb", "pressure"];
 
 enum Item {
     Rollout {
@@ -133,8 +136,9 @@ fn write_all(path: &Path, skill: &str, rx: &Receiver<Item>) -> anyhow::Result<Re
     let signal_id = w.add_schema("skillmem.RolloutSignal", "jsonschema", &signal)?;
     let task_id = w.add_schema("skillmem.TaskReport", "jsonschema", &task_schema)?;
     let none = BTreeMap::new();
-    // One set of signal channels per robot, added as its first rollout comes.
-    let mut robots: BTreeMap<String, [u16; SIGNALS.len()]> = BTreeMap::new();
+    // Each robot's signal channels, added as its first rollout with that
+    // signal comes.
+    let mut robots: BTreeMap<String, [Option<u16>; SIGNALS.len()]> = BTreeMap::new();
     let task_channel = w.add_channel(task_id, "/learner/task", "json", &none)?;
     let start = Instant::now();
     let (mut sequence, mut rollouts) = (0u32, 0u64);
@@ -162,25 +166,26 @@ fn write_all(path: &Path, skill: &str, rx: &Receiver<Item>) -> anyhow::Result<Re
             } => {
                 rollouts += 1;
                 let robot = robot.unwrap_or_else(|| skill.to_string());
-                let channels = match robots.get(&robot) {
-                    Some(c) => *c,
-                    None => {
-                        let mut c = [0u16; SIGNALS.len()];
-                        for (id, name) in c.iter_mut().zip(SIGNALS) {
-                            *id = w.add_channel(
-                                signal_id,
-                                &format!("/{robot}/{name}"),
-                                "json",
-                                &none,
-                            )?;
-                        }
-                        robots.insert(robot, c);
-                        c
-                    }
-                };
                 let mse = record.mse();
-                let signals = [&record.q_ref, &record.q, &record.u_ffwd, &record.u_fb];
-                for (channel, s) in channels.iter().zip(signals) {
+                let signals = [
+                    Some(&record.q_ref),
+                    Some(&record.q),
+                    Some(&record.u_ffwd),
+                    Some(&record.u_fb),
+                    record.pressure.as_ref(),
+                ];
+                let channels = robots.entry(robot.clone()).or_default();
+                for ((channel, name), s) in channels.iter_mut().zip(SIGNALS).zip(signals) {
+                    let Some(s) = s else { continue };
+                    let channel = match channel {
+                        Some(c) => c,
+                        None => channel.insert(w.add_channel(
+                            signal_id,
+                            &format!("/{robot}/{name}"),
+                            "json",
+                            &none,
+                        )?),
+                    };
                     let values: Vec<&[f64]> = (0..s.channels()).map(|j| s.channel(j)).collect();
                     put(
                         &mut w,
@@ -366,6 +371,58 @@ impl RolloutRunner for Recording<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_affetto_recording_holds_the_chamber_pressures() {
+        use crate::experiment::local::LocalRunner;
+        use crate::skills::affetto::affetto_spec;
+        use skillmem_robots::robot::affetto::AffettoRobot;
+
+        let dir = std::env::temp_dir().join(format!("skillmem-record-p-{}", std::process::id()));
+        let path = dir.join("affetto.mcap");
+        let recorder = Recorder::create(&path, "affetto").expect("recorder");
+        let spec = affetto_spec(0);
+        let zero = Theta::zeros(spec.dof, spec.dmp.params_per_dof());
+        let task = Task(vec![0.5, 2.0]);
+        let record = {
+            let mut runner = recorder.runner(
+                Some(0),
+                Box::new(LocalRunner::new(AffettoRobot::default(), spec.dmp.clone())),
+            );
+            runner.rollout(&task, &zero).expect("rollout")
+        };
+        let p = record.pressure.clone().expect("Affetto senses pressures");
+        assert_eq!((p.channels(), p.len()), (12, record.q.len()));
+        recorder.finish().expect("finish");
+        let bytes = std::fs::read(&path).expect("file");
+        let mut pressure = None;
+        for m in mcap::MessageStream::new(&bytes).expect("an MCAP file") {
+            let m = m.expect("message");
+            if m.channel.topic == "/affetto/pressure" {
+                let v: Value = serde_json::from_slice(&m.data).expect("JSON");
+                pressure = Some(v["values"].clone());
+            }
+        }
+        let values = pressure.expect("a /affetto/pressure message");
+        let chambers = values.as_array().expect("one array per chamber");
+        assert_eq!(chambers.len(), 12);
+        for (c, ch) in chambers.iter().enumerate() {
+            let got: Vec<f64> = ch
+                .as_array()
+                .expect("samples")
+                .iter()
+                .map(|x| x.as_f64().expect("number"))
+                .collect();
+            // (serde_json's default float parser is within an ulp, not exact.)
+            assert_eq!(got.len(), p.len());
+            for (g, w) in got.iter().zip(p.channel(c)) {
+                assert!((g - w).abs() <= 1e-12 * w.abs(), "chamber {c}: {g} vs {w}");
+            }
+            // PIDF holds the arm against gravity: the chambers are charged.
+            assert!(got.iter().any(|&kpa| kpa > 10.0), "chamber {c}: {got:?}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
     use crate::experiment::bootstrap::{run_with, BootstrapConfig};
     use crate::experiment::fig7::FIG7;
 

@@ -56,6 +56,7 @@ impl RolloutRunner for DelayedPlant {
             q,
             u_ffwd: u,
             u_fb: Signal::zeros(2, N, PERIOD),
+            pressure: None,
             stats: RolloutStats::default(),
         })
     }

@@ -7,7 +7,10 @@
 //! * `q` — joint positions the feedback controller saw at t_n (for arm2 the
 //!   link-side angle `q_a + q_p` per DOF; for Affetto after the sensor filter);
 //! * `u_ffwd` — the feed-forward command held during `[t_n, t_n + Δ)`;
-//! * `u_fb` — the feedback command, averaged over `[t_n, t_n + Δ)`.
+//! * `u_fb` — the feedback command, averaged over `[t_n, t_n + Δ)`;
+//! * `pressure` — where the plant measures them (Affetto), the chamber
+//!   pressures `[p_a1, p_b1, p_a2, …]` in kPa at t_n, as the sensors reported
+//!   them; `None` for a plant without pressure sensors (arm2).
 //!
 //! The ILC uses `q_ref − q` as its error and `u_ffwd` as the signal it improves.
 
@@ -43,6 +46,9 @@ pub struct RolloutRecord {
     pub u_ffwd: Signal,
     /// Feedback command u_fb (mean over each control period).
     pub u_fb: Signal,
+    /// Chamber pressures, kPa, one channel per chamber (`None`: the plant
+    /// has no pressure sensors).
+    pub pressure: Option<Signal>,
     /// Execution counters.
     pub stats: RolloutStats,
 }

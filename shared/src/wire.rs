@@ -20,8 +20,9 @@ use crate::model::ElmModel;
 use crate::msg::{ExecRequest, LoopTiming, PredictRequest, RolloutCommand, RolloutReport};
 
 /// Version of the envelope and of every payload layout (2: rollout stats
-/// carry homing and the plant's delay).
-pub const WIRE_VERSION: u8 = 2;
+/// carry homing and the plant's delay; 3: rollout records carry chamber
+/// pressures).
+pub const WIRE_VERSION: u8 = 3;
 const MAGIC: [u8; 2] = *b"SK";
 const HEADER: usize = 4;
 

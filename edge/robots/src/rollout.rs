@@ -7,7 +7,8 @@
 //! u(t_i) = sat(u_fb(t_i) + u_ffwd[n])       (feed-forward held per control period)
 //! ```
 //!
-//! The record stores q̃ and q at the first tick of each control period, the
+//! The record stores q̃, q (and the chamber pressures, where the plant
+//! senses them) at the first tick of each control period, the
 //! held `u_ffwd[n]`, and the controller's feedback share `u_fb` (arm2:
 //! `u − u_ffwd`; see [`crate::control`]) averaged over the period
 //! ([`skillmem_shared::rollout`] defines the layout). [`execute`] runs
@@ -170,6 +171,8 @@ impl<'a> RolloutRun<'a> {
                 q: Signal::zeros(dof, n, period),
                 u_ffwd: played,
                 u_fb: Signal::zeros(dof, n, period),
+                pressure: (layout.pressures > 0)
+                    .then(|| Signal::zeros(layout.pressures, n, period)),
                 stats: RolloutStats::default(),
             },
         })
@@ -230,6 +233,11 @@ impl<'a> RolloutRun<'a> {
             for j in 0..dof {
                 self.record.q_ref.set(j, n, self.q_ref[j]);
                 self.record.q.set(j, n, self.sensed.q[j]);
+            }
+            if let Some(p) = &mut self.record.pressure {
+                for (c, v) in self.sensed.pressure.iter().enumerate() {
+                    p.set(c, n, *v);
+                }
             }
         }
         let saturated = controller.command(
