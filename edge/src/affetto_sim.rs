@@ -97,10 +97,10 @@ pub fn serve(args: &SimArgs, shutdown: &AtomicBool) -> anyhow::Result<SimCounter
         while steps < due {
             sim.physics_step();
             steps += 1;
-            if steps % redraw_every == 0 {
+            if steps.is_multiple_of(redraw_every) {
                 sim.new_rollout();
             }
-            if steps % sensor_every == 0 {
+            if steps.is_multiple_of(sensor_every) {
                 let n = wire::format_sensor(&sim.packet(), &mut out);
                 // A controller that is not there yet is no error of the robot's.
                 if socket.send_to(&out[..n], args.controller).is_ok() {

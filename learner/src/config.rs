@@ -4,6 +4,7 @@
 //! [learner]
 //! id = "learner-1"        # name in keys: A–Z a–z 0–9 _ . -
 //! skill = "arm2"
+//! memory_dir = "/var/lib/skillmem/arm2"   # optional: the durable memory
 //!
 //! [session]               # used by `train`
 //! samples = 8
@@ -33,6 +34,8 @@ struct RawLearner {
     id: String,
     #[serde(default = "default_skill")]
     skill: String,
+    #[serde(default)]
+    memory_dir: Option<std::path::PathBuf>,
 }
 
 /// `[session]`.
@@ -98,6 +101,9 @@ pub struct LearnerConfig {
     pub skill: NodeId,
     /// Training session.
     pub session: SessionConfig,
+    /// The durable memory's directory (relative paths: to the working
+    /// directory), if any.
+    pub memory_dir: Option<std::path::PathBuf>,
     /// zenoh.
     pub zenoh: ZenohConfig,
 }
@@ -116,10 +122,19 @@ impl LearnerConfig {
         if raw.session.min_edges == 0 {
             return Err(field_error(path, "session.min_edges", "must be at least 1"));
         }
+        if raw
+            .learner
+            .memory_dir
+            .as_ref()
+            .is_some_and(|d| d.as_os_str().is_empty())
+        {
+            return Err(field_error(path, "learner.memory_dir", "is empty"));
+        }
         Ok(Self {
             id,
             skill,
             session: raw.session,
+            memory_dir: raw.learner.memory_dir,
             zenoh: raw.zenoh,
         })
     }

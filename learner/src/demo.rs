@@ -7,10 +7,12 @@
 //! edges' liveliness tokens, trains `samples` random arm2 tasks in one session
 //! (each edge its own task; one shared memory), then runs the fixed fig7 test
 //! set (shapes #1, #25, #50, #75, #100 × loads 0, 1, 2 kg) with every model
-//! version n = 0..samples, spread over the edges.
+//! version n = 0..samples, spread over the edges. The memory is durable, in
+//! `DIR/memory` (made new each run; see [`crate::store`]).
 //!
 //! `DIR/summary.json`: `{"edges": [{"id", "rollouts"}], "samples",
-//! "test_mse": [n = 0..samples], "zero_ffwd_mse", "tasks": [...], "wall_s"}`.
+//! "test_mse": [n = 0..samples], "zero_ffwd_mse", "tasks": [...], "wall_s",
+//! "memory_dir"}`.
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -30,6 +32,7 @@ use crate::record::Recorder;
 use crate::service::learner::LearnerService;
 use crate::service::session::{evaluate, train};
 use crate::service::spawn::{EdgeProcesses, EdgeProgram};
+use crate::skill::Skill;
 use crate::skills::arm2::ARM2;
 
 /// Demo parameters.
@@ -94,6 +97,8 @@ pub struct DemoSummary {
     pub tasks: Vec<TaskSummary>,
     /// Wall time, s.
     pub wall_s: f64,
+    /// The durable memory's directory (`skillmem-learner memory inspect` it).
+    pub memory_dir: PathBuf,
 }
 
 fn mean(x: &[f64]) -> f64 {
@@ -116,9 +121,21 @@ pub fn run(cfg: &DemoConfig) -> anyhow::Result<DemoSummary> {
             )
         })?,
     );
-    let spec = (ARM2.spec)(cfg.seed);
-    let service =
-        LearnerService::start(node, spec, NodeId::new("learner")?, Duration::from_secs(60))?;
+    // The demo's memory is durable too, in its output folder, and new each
+    // run (a second run would otherwise resume the first one's memory).
+    let memory_dir = cfg.out.join("memory");
+    match std::fs::remove_dir_all(&memory_dir) {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+        Err(e) => return Err(e).with_context(|| format!("cannot clear {}", memory_dir.display())),
+    }
+    let (skill, _) = Skill::open((ARM2.spec)(cfg.seed), &memory_dir)?;
+    let service = LearnerService::start_with(
+        node,
+        skill,
+        NodeId::new("learner")?,
+        Duration::from_secs(60),
+    )?;
     eprintln!(
         "demo: learner on tcp/127.0.0.1:{}, starting {} simulated arm2 edges",
         cfg.port, cfg.edges
@@ -219,6 +236,7 @@ pub fn run(cfg: &DemoConfig) -> anyhow::Result<DemoSummary> {
             })
             .collect(),
         wall_s: start.elapsed().as_secs_f64(),
+        memory_dir,
     };
     write(&summary, &cfg.out)?;
     Ok(summary)

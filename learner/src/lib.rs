@@ -3,6 +3,7 @@
 //! * [`filter`], [`delay`], [`ilc`], [`stop`], [`optimize`] — PD-type ILC with
 //!   delay estimation and DMP re-encoding on one task (paper eq. 3);
 //! * [`oselm`], [`skill_memory`] — the OS-ELM skill memory PS(τ) (paper eq. 4);
+//! * [`store`] — the durable memory: journal, snapshots, recovery (`--memory`);
 //! * [`skill`] — one skill's bootstrapping loop (paper Fig. 3);
 //! * [`skills`] — the skills this learner knows, by name;
 //! * [`runner`] — the one capability the learner needs of a robot;
@@ -27,3 +28,4 @@ pub mod skill;
 pub mod skill_memory;
 pub mod skills;
 pub mod stop;
+pub mod store;

@@ -32,7 +32,7 @@ use skillmem_learner::experiment::fig8b;
 use skillmem_learner::experiment::fig9::FIG9;
 use skillmem_learner::service::edges::{EdgeLink, EdgePool, PooledRunner};
 use skillmem_learner::service::learner::LearnerService;
-use skillmem_learner::service::session::train;
+use skillmem_learner::service::session::train_session;
 use skillmem_learner::service::spawn::{EdgeProcesses, EdgeProgram};
 use skillmem_learner::skills::{self, SkillDef};
 use skillmem_robots::kind::{PlantKind, PlantSettings};
@@ -110,6 +110,9 @@ enum Command {
     /// Run one of the paper's experiments and write CSV and a markdown summary.
     #[command(subcommand)]
     Experiment(Experiment),
+    /// The durable skill memory of `--memory DIR`: inspect, export, import.
+    #[command(subcommand)]
+    Memory(MemoryCommand),
     /// The edge's `run` (spawned by demo, experiments and tests).
     #[command(hide = true)]
     EdgeWorker(RunArgs),
@@ -128,6 +131,34 @@ enum Command {
         /// Port to connect to.
         #[arg(long)]
         connect: u16,
+    },
+}
+
+#[derive(Subcommand)]
+enum MemoryCommand {
+    /// Print what DIR holds, as JSON: skill, version, samples, journal
+    /// entries, the delay prior, how a learner would recover it (snapshot,
+    /// entries replayed, a torn last record), and its settings. Changes nothing.
+    Inspect {
+        /// The memory directory.
+        dir: PathBuf,
+    },
+    /// Write DIR's memory (settings and every journal entry, floats exact)
+    /// as one JSON file.
+    Export {
+        /// The memory directory.
+        dir: PathBuf,
+        /// Output file (default: standard output).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Create the memory directory DIR (absent or empty) from an exported
+    /// FILE; its PS(τ) is bit-identical to the exported one.
+    Import {
+        /// The exported JSON file.
+        file: PathBuf,
+        /// The new memory directory.
+        dir: PathBuf,
     },
 }
 
@@ -178,6 +209,11 @@ struct ServiceArgs {
     /// A zenoh JSON5 configuration file (deploy/zenoh/*.json5) instead of the flags.
     #[arg(long)]
     zenoh_config: Option<PathBuf>,
+    /// The durable skill memory: every consolidated sample journalled here
+    /// (flushed before its model version is published), snapshots, and the
+    /// state recovered from it at start-up; created if absent.
+    #[arg(long, value_name = "DIR")]
+    memory: Option<PathBuf>,
 }
 
 impl ServiceArgs {
@@ -366,39 +402,65 @@ fn shutdown_flag() -> anyhow::Result<Arc<AtomicBool>> {
     Ok(flag)
 }
 
-/// The service's name, skill and zenoh settings, and the session settings
-/// of a configuration file if one was given.
-fn service_settings(
-    args: &ServiceArgs,
-) -> anyhow::Result<(
-    NodeId,
-    &'static SkillDef,
-    ZenohConfig,
-    Option<SessionConfig>,
-)> {
+/// What a learner service runs with: from its flags or its configuration file.
+struct Settings {
+    id: NodeId,
+    skill: &'static SkillDef,
+    zenoh: ZenohConfig,
+    /// The file's `[session]`, if a file was given.
+    session: Option<SessionConfig>,
+    memory: Option<PathBuf>,
+}
+
+/// The service's settings; `--memory` also overrides a file's `memory_dir`.
+fn service_settings(args: &ServiceArgs) -> anyhow::Result<Settings> {
     match &args.config {
         Some(path) => {
             let c = LearnerConfig::load(path)?;
             let skill = skills::find(c.skill.as_str())?;
-            Ok((c.id, skill, c.zenoh, Some(c.session)))
+            Ok(Settings {
+                id: c.id,
+                skill,
+                zenoh: c.zenoh,
+                session: Some(c.session),
+                memory: args.memory.clone().or(c.memory_dir),
+            })
         }
-        None => Ok((
-            args.id.clone(),
-            skills::find(&args.skill)?,
-            args.zenoh(),
-            None,
-        )),
+        None => Ok(Settings {
+            id: args.id.clone(),
+            skill: skills::find(&args.skill)?,
+            zenoh: args.zenoh(),
+            session: None,
+            memory: args.memory.clone(),
+        }),
     }
 }
 
-fn start_service(
-    id: NodeId,
-    skill: &SkillDef,
-    zenoh: &ZenohConfig,
-    seed: u64,
-) -> anyhow::Result<LearnerService> {
-    let node = Arc::new(Node::open(zenoh).context("cannot open the zenoh session")?);
-    LearnerService::start(node, (skill.spec)(seed), id, Duration::from_secs(60))
+fn start_service(settings: &Settings, seed: u64) -> anyhow::Result<LearnerService> {
+    let spec = (settings.skill.spec)(seed);
+    let skill = match &settings.memory {
+        Some(dir) => {
+            let (skill, r) = skillmem_learner::skill::Skill::open(spec, dir)
+                .with_context(|| format!("memory directory {}", dir.display()))?;
+            eprintln!(
+                "memory {}: version {} ({}{} journal entries replayed{})",
+                dir.display(),
+                skill.memory().version(),
+                r.snapshot_records
+                    .map_or(String::new(), |n| format!("snapshot of {n} entries + ")),
+                r.replayed,
+                if r.torn_bytes > 0 {
+                    format!("; a torn last record of {} bytes dropped", r.torn_bytes)
+                } else {
+                    String::new()
+                }
+            );
+            skill
+        }
+        None => skillmem_learner::skill::Skill::new(spec)?,
+    };
+    let node = Arc::new(Node::open(&settings.zenoh).context("cannot open the zenoh session")?);
+    LearnerService::start_with(node, skill, settings.id.clone(), Duration::from_secs(60))
 }
 
 /// Greets edges as they join (woken by their liveliness), and looks at
@@ -628,9 +690,12 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
         }
         Command::Serve(args) => {
             let shutdown = shutdown_flag()?;
-            let (id, skill, zenoh, _) = service_settings(&args)?;
-            let service = start_service(id.clone(), skill, &zenoh, 1)?;
-            eprintln!("learner {id} serving skill {}; Ctrl-C stops", skill.name);
+            let settings = service_settings(&args)?;
+            let service = start_service(&settings, 1)?;
+            eprintln!(
+                "learner {} serving skill {}; Ctrl-C stops",
+                settings.id, settings.skill.name
+            );
             serve_until(&service, &shutdown);
             Ok(())
         }
@@ -644,7 +709,8 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             record,
         } => {
             let shutdown = shutdown_flag()?;
-            let (id, skill, zenoh, session) = service_settings(&args)?;
+            let settings = service_settings(&args)?;
+            let skill = settings.skill;
             let recorder = record
                 .map(|dir| {
                     skillmem_learner::record::Recorder::create(
@@ -653,11 +719,11 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                     )
                 })
                 .transpose()?;
-            let (samples, seed, min_edges, wait_s) = match session {
+            let (samples, seed, min_edges, wait_s) = match settings.session {
                 Some(s) => (s.samples, s.seed, s.min_edges, s.wait_s),
                 None => (samples, seed, min_edges, wait_s),
             };
-            let service = start_service(id, skill, &zenoh, seed)?;
+            let service = start_service(&settings, seed)?;
             let live = service
                 .link()
                 .wait_for_edges(min_edges, Duration::from_secs(wait_s));
@@ -669,9 +735,17 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             service.greet_new_edges(Duration::ZERO);
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x7A1);
             let tasks: Vec<Task> = (0..samples).map(|_| (skill.sample)(&mut rng)).collect();
-            eprintln!("training {samples} tasks on {} edges", live.len());
-            let result = train(
+            let left = skillmem_learner::service::session::remaining(&service, seed, tasks.clone());
+            if left.len() < samples {
+                eprintln!(
+                    "resuming session {seed}: {} of {samples} tasks consolidated already",
+                    samples - left.len()
+                );
+            }
+            eprintln!("training {} tasks on {} edges", left.len(), live.len());
+            let _result = train_session(
                 &service,
+                seed,
                 tasks,
                 &live,
                 &|edge, r| {
@@ -682,10 +756,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                 },
                 recorder.as_ref(),
             )?;
-            eprintln!(
-                "session done: model version {}",
-                result.snapshots.last().map_or(0, |m| m.version)
-            );
+            eprintln!("session done: model version {}", service.latest().version);
             if let Some(r) = recorder {
                 finish_recording(r)?;
             }
@@ -694,6 +765,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             }
             Ok(())
         }
+        Command::Memory(m) => memory_command(m),
         Command::Experiment(Experiment::Paper { quick, out }) => paper(&out, quick),
         Command::Experiment(Experiment::Fig7(args)) => run_bootstrap(&FIG7, args),
         Command::Experiment(Experiment::Fig9(args)) => run_bootstrap(&FIG9, args),
@@ -815,6 +887,48 @@ fn check_plant(figure: &str, want: PlantKind, given: Option<PlantKind>) -> anyho
 }
 
 /// arm2's `--load`, 0–2 kg.
+/// `memory inspect|export|import`.
+fn memory_command(command: MemoryCommand) -> anyhow::Result<()> {
+    use skillmem_learner::store::{self, export};
+    match command {
+        MemoryCommand::Inspect { dir } => {
+            let (inspection, _, _) = store::inspect(&dir, store::fresh_state)?;
+            println!("{}", serde_json::to_string_pretty(&inspection)?);
+        }
+        MemoryCommand::Export { dir, out } => {
+            let file = export::export(&dir)?;
+            let json = serde_json::to_string(&file)?;
+            match out {
+                Some(path) => {
+                    std::fs::write(&path, json + "\n")
+                        .with_context(|| format!("cannot write {}", path.display()))?;
+                    eprintln!(
+                        "exported {} entries of {} into {}",
+                        file.entries.len(),
+                        dir.display(),
+                        path.display()
+                    );
+                }
+                None => println!("{json}"),
+            }
+        }
+        MemoryCommand::Import { file, dir } => {
+            let text = std::fs::read_to_string(&file)
+                .with_context(|| format!("cannot read {}", file.display()))?;
+            let export: export::Export = serde_json::from_str(&text).map_err(|e| {
+                anyhow::anyhow!("{}:{}:{}: {e}", file.display(), e.line(), e.column())
+            })?;
+            let version = export::import(&export, &dir)?;
+            eprintln!(
+                "imported {} entries into {} (model version {version})",
+                export.entries.len(),
+                dir.display()
+            );
+        }
+    }
+    Ok(())
+}
+
 /// Finishes a `--record` file and says what it holds.
 fn finish_recording(r: skillmem_learner::record::Recorder) -> anyhow::Result<()> {
     let path = r.path().to_path_buf();

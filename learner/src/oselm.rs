@@ -31,8 +31,9 @@ pub enum OselmError {
     Forgetting(f64),
 }
 
-/// The recursive least-squares readout of an ELM.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// The recursive least-squares readout of an ELM. Equality is of the state
+/// (P, β, counts), not of the scratch buffer.
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Oselm {
     hidden: usize,
     outputs: usize,
@@ -40,8 +41,22 @@ pub struct Oselm {
     p: Vec<f64>,
     beta: Vec<f64>,
     samples: u64,
+    /// Scratch for P h (not state: not saved, not compared).
     #[serde(skip)]
     ph: Vec<f64>,
+}
+
+impl PartialEq for Oselm {
+    fn eq(&self, o: &Self) -> bool {
+        (self.hidden, self.outputs, self.samples) == (o.hidden, o.outputs, o.samples)
+            && self.forgetting.to_bits() == o.forgetting.to_bits()
+            && bits(&self.p).eq(bits(&o.p))
+            && bits(&self.beta).eq(bits(&o.beta))
+    }
+}
+
+fn bits(v: &[f64]) -> impl Iterator<Item = u64> + '_ {
+    v.iter().map(|x| x.to_bits())
 }
 
 impl Oselm {

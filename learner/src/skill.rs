@@ -17,6 +17,9 @@ use crate::optimize::{optimize, IlcConfig, IlcError, IlcOutcome};
 use crate::runner::{RolloutRunner, RunnerError};
 use crate::skill_memory::{MemoryConfig, MemoryError, SkillMemory};
 use crate::stop::StopReason;
+use crate::store::{
+    self, CommitError, Entry, MemoryStore, Recovery, Sample, SessionTag, State, StoreError,
+};
 
 /// Everything the learner needs to know of a skill.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -61,6 +64,18 @@ pub enum SkillError {
     /// ILC failed.
     #[error(transparent)]
     Ilc(#[from] IlcError),
+    /// The durable memory failed (`--memory`).
+    #[error(transparent)]
+    Store(#[from] StoreError),
+}
+
+impl From<CommitError> for SkillError {
+    fn from(e: CommitError) -> Self {
+        match e {
+            CommitError::Refused(m) => Self::Memory(m),
+            CommitError::Store(s) => Self::Store(s),
+        }
+    }
 }
 
 /// The result of training one task.
@@ -82,17 +97,18 @@ pub struct TaskReport {
     pub version: u64,
 }
 
-/// A skill being learnt.
-#[derive(Clone, Debug)]
+/// A skill being learnt: its settings and its state (memory and delay
+/// history), durable when it was opened on a memory directory.
+#[derive(Debug)]
 pub struct Skill {
     spec: SkillSpec,
-    memory: SkillMemory,
-    delays: DelayHistory,
+    state: State,
+    store: Option<MemoryStore>,
     maps: MapCache,
 }
 
 impl Skill {
-    /// A skill with an untrained memory.
+    /// A skill with an untrained memory, in RAM only.
     pub fn new(spec: SkillSpec) -> Result<Self, SkillError> {
         let memory = SkillMemory::new(
             spec.memory,
@@ -103,10 +119,40 @@ impl Skill {
         )?;
         Ok(Self {
             maps: MapCache::new(spec.dmp.clone()),
-            memory,
-            delays: DelayHistory::default(),
+            state: State {
+                memory,
+                delays: DelayHistory::default(),
+            },
+            store: None,
             spec,
         })
+    }
+
+    /// The skill with its state in the memory directory `dir` (created if
+    /// need be): recovered from it, and every later change journalled there
+    /// before it takes effect ([`crate::store`]).
+    pub fn open(spec: SkillSpec, dir: &std::path::Path) -> Result<(Self, Recovery), SkillError> {
+        let mut skill = Self::new(spec)?;
+        let fresh = skill.state.clone();
+        let (store, state, recovery) = MemoryStore::open(dir, fresh)?;
+        skill.state = state;
+        skill.store = Some(store);
+        Ok((skill, recovery))
+    }
+
+    /// The memory directory, if the state is durable.
+    #[must_use]
+    pub fn store(&self) -> Option<&MemoryStore> {
+        self.store.as_ref()
+    }
+
+    /// Applies `entry`: journalled first when the skill has a store.
+    fn commit(&mut self, entry: Entry) -> Result<(), SkillError> {
+        match &mut self.store {
+            Some(store) => store.commit(&mut self.state, entry)?,
+            None => store::apply(&mut self.state, &entry)?,
+        }
+        Ok(())
     }
 
     /// The settings.
@@ -118,13 +164,13 @@ impl Skill {
     /// The skill memory.
     #[must_use]
     pub fn memory(&self) -> &SkillMemory {
-        &self.memory
+        &self.state.memory
     }
 
     /// The skill's delay prior (median input → output delay of its tasks).
     #[must_use]
     pub fn delay(&self) -> Option<DelayEstimate> {
-        self.delays.prior()
+        self.state.delays.prior()
     }
 
     /// True when the skill's delay comes from a probe that has not run yet.
@@ -132,7 +178,7 @@ impl Skill {
     pub fn needs_probe(&self) -> bool {
         self.spec.ilc.delay_method == DelayMethod::Probe
             && self.spec.ilc.fixed_delay_s.is_none()
-            && self.delays.prior().is_none()
+            && self.state.delays.prior().is_none()
     }
 
     /// The delay probe ([`DelayMethod::Probe`]): on the probe task, a rollout
@@ -178,7 +224,7 @@ impl Skill {
             return Ok(None);
         };
         let d = DelayEstimate::new(steps, period, DelaySource::Probe);
-        self.delays.record(d);
+        self.commit(Entry::Probe(d))?;
         Ok(Some(d))
     }
 
@@ -193,14 +239,14 @@ impl Skill {
         if self.needs_probe() {
             self.probe_delay(runner)?;
         }
-        let theta0 = self.memory.predict(task)?;
+        let theta0 = self.state.memory.predict(task)?;
         let outcome = optimize(
             runner,
             task,
             theta0,
             &self.spec.ilc,
             &mut self.maps,
-            self.delays.prior(),
+            self.state.delays.prior(),
         )?;
         Ok(outcome)
     }
@@ -218,7 +264,7 @@ impl Skill {
     /// What an ILC run on `task` needs from the skill, for running it without
     /// holding the skill (several edges at once): θ₀ = PS(τ) and the delay prior.
     pub fn begin_task(&self, task: &Task) -> Result<(Theta, Option<DelayEstimate>), SkillError> {
-        Ok((self.memory.predict(task)?, self.delays.prior()))
+        Ok((self.state.memory.predict(task)?, self.state.delays.prior()))
     }
 
     /// Consolidates the outcome of an ILC run on `task` (see [`Skill::begin_task`])
@@ -228,8 +274,30 @@ impl Skill {
         task: &Task,
         outcome: &IlcOutcome,
     ) -> Result<TaskReport, SkillError> {
-        self.delays.record(outcome.delay);
-        let version = self.memory.consolidate(task, &outcome.best_theta)?;
+        self.finish_session_task(task, outcome, None)
+    }
+
+    /// [`Skill::finish_task`] for the task `tag` of a training session (a
+    /// session resumed after a crash skips the tags already consolidated).
+    /// With a memory directory the sample is on disk when this returns.
+    pub fn finish_session_task(
+        &mut self,
+        task: &Task,
+        outcome: &IlcOutcome,
+        tag: Option<SessionTag>,
+    ) -> Result<TaskReport, SkillError> {
+        let version = self.state.memory.version() + 1;
+        self.commit(Entry::Sample(Sample {
+            version,
+            task: task.clone(),
+            theta: outcome.best_theta.clone(),
+            delay: outcome.delay,
+            rollouts: outcome.rollouts() as u64,
+            first_mse: outcome.mse[0],
+            best_mse: outcome.best_mse(),
+            stop: format!("{:?}", outcome.reason),
+            session: tag,
+        }))?;
         Ok(TaskReport {
             task: task.clone(),
             rollouts: outcome.rollouts(),
@@ -250,7 +318,7 @@ impl Skill {
     ) -> Result<Vec<f64>, SkillError> {
         let jobs = tasks
             .iter()
-            .map(|t| Ok((t.clone(), self.memory.predict(t)?)))
+            .map(|t| Ok((t.clone(), self.state.memory.predict(t)?)))
             .collect::<Result<Vec<_>, SkillError>>()?;
         runner
             .rollout_many(&jobs)

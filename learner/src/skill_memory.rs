@@ -116,6 +116,24 @@ impl SkillMemory {
         &self.config
     }
 
+    /// The skill's name.
+    #[must_use]
+    pub fn skill(&self) -> &str {
+        &self.skill
+    }
+
+    /// θ's DOF.
+    #[must_use]
+    pub fn dof(&self) -> usize {
+        self.dof
+    }
+
+    /// θ's values per DOF.
+    #[must_use]
+    pub fn per_dof(&self) -> usize {
+        self.per_dof
+    }
+
     /// Hidden activations `h(τ)`.
     pub fn hidden(&self, task: &Task) -> Result<Vec<f64>, TaskError> {
         self.input.activations(task)

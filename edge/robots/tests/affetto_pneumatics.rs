@@ -94,7 +94,7 @@ impl Sim {
     /// Physics step `i` (1 ms): sensors every 10 steps, controller on the
     /// 30 Hz grid (tick when ⌊i·h·30⌋ increments).
     fn step(&mut self, i: usize) {
-        if i % 10 == 0 {
+        if i.is_multiple_of(10) {
             let q = self.q;
             let p = *self.chambers.pressures();
             self.sensors.sample(&q, &p, &mut self.rng);

@@ -33,16 +33,27 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 }
 
 impl LearnerService {
-    /// Starts the service for `spec` on `node`; rollouts time out after `timeout`.
+    /// Starts the service for `spec` on `node` with an untrained memory in
+    /// RAM; rollouts time out after `timeout`.
     pub fn start(
         node: Arc<Node>,
         spec: SkillSpec,
         id: NodeId,
         timeout: Duration,
     ) -> anyhow::Result<Self> {
-        let skill_name = NodeId::new(&spec.name)?;
-        let dmp = spec.dmp.clone();
-        let skill = Skill::new(spec)?;
+        Self::start_with(node, Skill::new(spec)?, id, timeout)
+    }
+
+    /// Starts the service for `skill` (e.g. recovered from its memory
+    /// directory, [`Skill::open`]): its current version is the one served.
+    pub fn start_with(
+        node: Arc<Node>,
+        skill: Skill,
+        id: NodeId,
+        timeout: Duration,
+    ) -> anyhow::Result<Self> {
+        let skill_name = NodeId::new(&skill.spec().name)?;
+        let dmp = skill.spec().dmp.clone();
         let latest = Arc::new(Mutex::new(skill.memory().snapshot(&dmp)));
         let skill = Arc::new(Mutex::new(skill));
         let link = EdgeLink::new(node.clone(), skill_name.clone(), timeout)?;

@@ -24,6 +24,7 @@ use crate::optimize::optimize;
 use crate::record::Recorder;
 use crate::runner::RolloutRunner;
 use crate::skill::TaskReport;
+use crate::store::SessionTag;
 
 /// What a session produced.
 #[derive(Clone, Debug, Default)]
@@ -60,8 +61,60 @@ pub fn train(
     progress: &(dyn Fn(&NodeId, &TaskReport) + Sync),
     recorder: Option<&Recorder>,
 ) -> anyhow::Result<SessionResult> {
+    let queue = tasks.into_iter().map(|t| (None, t)).collect();
+    run(service, queue, edges, progress, recorder)
+}
+
+/// The tasks of the session `seed` still to learn: those whose
+/// [`SessionTag`] the skill's memory directory has not consolidated yet
+/// (all of them without one), tagged.
+#[must_use]
+pub fn remaining(service: &LearnerService, seed: u64, tasks: Vec<Task>) -> Vec<(SessionTag, Task)> {
+    let skill = lock(service.skill());
+    tasks
+        .into_iter()
+        .enumerate()
+        .map(|(i, t)| {
+            (
+                SessionTag {
+                    seed,
+                    index: i as u64,
+                },
+                t,
+            )
+        })
+        .filter(|(tag, _)| skill.store().is_none_or(|s| !s.done().contains(tag)))
+        .collect()
+}
+
+/// Learns the tasks of session `seed` that are not consolidated yet
+/// ([`remaining`]), each consolidated with its tag: a learner restarted
+/// on the same memory directory after a crash resumes the session, redoing
+/// only the tasks that were in flight.
+pub fn train_session(
+    service: &LearnerService,
+    seed: u64,
+    tasks: Vec<Task>,
+    edges: &[NodeId],
+    progress: &(dyn Fn(&NodeId, &TaskReport) + Sync),
+    recorder: Option<&Recorder>,
+) -> anyhow::Result<SessionResult> {
+    let queue = remaining(service, seed, tasks)
+        .into_iter()
+        .map(|(tag, t)| (Some(tag), t))
+        .collect();
+    run(service, queue, edges, progress, recorder)
+}
+
+fn run(
+    service: &LearnerService,
+    queue: VecDeque<(Option<SessionTag>, Task)>,
+    edges: &[NodeId],
+    progress: &(dyn Fn(&NodeId, &TaskReport) + Sync),
+    recorder: Option<&Recorder>,
+) -> anyhow::Result<SessionResult> {
     anyhow::ensure!(!edges.is_empty(), "no edge to train with");
-    let queue = Mutex::new(tasks.into_iter().collect::<VecDeque<_>>());
+    let queue = Mutex::new(queue);
     let result = Mutex::new(SessionResult::default());
     let (ilc, dmp) = {
         let s = lock(service.skill());
@@ -82,7 +135,7 @@ pub fn train(
                     let mut runner = remote(service.link(), edge, dmp, recorder);
                     let mut maps = MapCache::new(dmp.clone());
                     loop {
-                        let Some(task) = lock(queue).pop_front() else {
+                        let Some((tag, task)) = lock(queue).pop_front() else {
                             return Ok(());
                         };
                         let (theta0, prior) = lock(service.skill()).begin_task(&task)?;
@@ -91,7 +144,7 @@ pub fn train(
                                 .with_context(|| format!("training task {:?} on {edge}", task.0))?;
                         let (report, snapshot) = {
                             let mut s = lock(service.skill());
-                            let report = s.finish_task(&task, &outcome)?;
+                            let report = s.finish_session_task(&task, &outcome, tag)?;
                             (report, s.memory().snapshot(dmp))
                         };
                         service.publish(snapshot.clone());

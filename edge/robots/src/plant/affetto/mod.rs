@@ -226,7 +226,7 @@ impl AffettoSim {
             *q += h * *qd;
         }
         self.steps += 1;
-        if self.steps % self.sensor_every == 0 {
+        if self.steps.is_multiple_of(self.sensor_every) {
             let pressures = *self.chambers.pressures();
             self.sensors.sample(&self.q, &pressures, &mut self.rng);
         }

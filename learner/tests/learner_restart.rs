@@ -1,0 +1,143 @@
+//! Fault test: a learner killed with SIGKILL in the middle of a training
+//! session, restarted on the same `--memory`, finishes the session with no
+//! consolidated sample lost and the same memory as a session that was never
+//! interrupted (issue 10: durable memory, learner restart).
+//!
+//! Processes: one arm2 edge (`edge-worker`, max pacing) that keeps running
+//! throughout, and `skillmem-learner train` processes on the same port: a
+//! reference run to completion, then a run killed as soon as it reports its
+//! second model version, then the same command again.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use skillmem_learner::service::spawn::{EdgeProcesses, EdgeProgram};
+use skillmem_learner::store::{self, export};
+
+const SAMPLES: &str = "8";
+
+fn exe() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_skillmem-learner"))
+}
+
+fn train(port: u16, memory: &Path) -> Command {
+    let mut c = Command::new(exe());
+    c.args([
+        "train",
+        "--skill",
+        "arm2",
+        "--samples",
+        SAMPLES,
+        "--seed",
+        "5",
+        "--min-edges",
+        "1",
+        "--wait-s",
+        "30",
+        "--listen",
+        &format!("tcp/127.0.0.1:{port}"),
+        "--connect",
+        &format!("tcp/127.0.0.1:{}", port + 1),
+        "--memory",
+    ])
+    .arg(memory)
+    .stdin(Stdio::null())
+    .stdout(Stdio::null());
+    c
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("skillmem-restart-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// Runs `c` to completion (≤ 120 s); returns its stderr.
+fn run(mut c: Command) -> String {
+    let mut child = c.stderr(Stdio::piped()).spawn().expect("learner starts");
+    let stderr = child.stderr.take().expect("piped");
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+            s.push_str(&line);
+            s.push('\n');
+        }
+        s
+    });
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        if let Some(status) = child.try_wait().expect("wait") {
+            let text = reader.join().expect("reader");
+            assert!(status.success(), "learner failed: {status}\n{text}");
+            return text;
+        }
+        assert!(Instant::now() < deadline, "learner did not finish in 120 s");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn a_learner_killed_mid_session_resumes_on_its_memory_and_loses_nothing() {
+    let port = 17_630;
+    let _edge = EdgeProcesses::spawn(
+        &EdgeProgram {
+            path: exe(),
+            subcommand: vec!["edge-worker".into()],
+        },
+        "edge-",
+        1,
+        port + 1,
+        port,
+        "max",
+    )
+    .expect("edge");
+    let (reference, crashed) = (temp("reference"), temp("crashed"));
+
+    // The session uninterrupted.
+    run(train(port, &reference));
+
+    // The same session, killed (SIGKILL) right after its second version.
+    let mut child = train(port, &crashed)
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("learner starts");
+    let stderr = child.stderr.take().expect("piped");
+    let mut seen = Vec::new();
+    for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+        seen.push(line.clone());
+        if line.contains("version 2 from") {
+            child.kill().expect("SIGKILL");
+            break;
+        }
+    }
+    let _ = child.wait();
+    let (before, _, _) = store::inspect(&crashed, store::fresh_state).expect("inspect");
+    let done_before = before.samples;
+    assert!(
+        (2..8).contains(&done_before),
+        "killed after {done_before} samples: {seen:?}"
+    );
+
+    eprintln!("killed after {done_before} consolidated samples");
+    // Restarted: it resumes, redoing only the task(s) in flight.
+    let log = run(train(port, &crashed));
+    assert!(
+        log.contains(&format!(
+            "resuming session 5: {done_before} of {SAMPLES} tasks consolidated already"
+        )),
+        "{log}"
+    );
+    let a = export::export(&reference).expect("export reference");
+    let b = export::export(&crashed).expect("export crashed");
+    assert_eq!(a.entries.len(), 8);
+    // Every sample once, in the same order, with the same θ*, and so the same
+    // memory, bit for bit.
+    assert_eq!(b.entries, a.entries);
+    let (_, sa, _) = store::inspect(&reference, store::fresh_state).expect("inspect");
+    let (_, sb, _) = store::inspect(&crashed, store::fresh_state).expect("inspect");
+    assert_eq!(sa, sb);
+    let _ = std::fs::remove_dir_all(&reference);
+    let _ = std::fs::remove_dir_all(&crashed);
+}
