@@ -239,15 +239,20 @@ struct BootstrapArgs {
     /// [default: measurement].
     #[arg(long)]
     derivative: Option<skillmem_edge::cli::DerivativeArg>,
-    /// Repetitions (each with its own seed for task order and hidden weights).
-    #[arg(long, default_value_t = 10)]
-    reps: usize,
-    /// Training samples consolidated per repetition.
-    #[arg(long, default_value_t = 15)]
-    samples: usize,
-    /// Master seed.
-    #[arg(long, default_value_t = 1)]
+    /// Repetitions (each with its own seed for task order and hidden
+    /// weights) [default: 10, the paper's; 2 with --quick].
+    #[arg(long)]
+    reps: Option<usize>,
+    /// Training samples consolidated per repetition [default: the paper's,
+    /// fig7 15, fig9 30; with --quick 10 and 6].
+    #[arg(long)]
+    samples: Option<usize>,
+    /// Master seed (11: never used to choose a setting).
+    #[arg(long, default_value_t = 11)]
     seed: u64,
+    /// A small run (tests, CI, a first look): fewer repetitions and samples.
+    #[arg(long)]
+    quick: bool,
     /// Output directory [default: out/<figure>].
     #[arg(long)]
     out: Option<PathBuf>,
@@ -315,6 +320,9 @@ enum Experiment {
         /// Output directory.
         #[arg(long, default_value = "out/fig5")]
         out: PathBuf,
+        /// Accepted for symmetry: the figure is small already (10 samples).
+        #[arg(long)]
+        quick: bool,
     },
     /// Fig. 6: ILC-optimised feed-forward for shapes #1, #50, #100 at one
     /// load, each played on all 100 shapes, beside zero feed-forward.
@@ -331,6 +339,9 @@ enum Experiment {
         /// What the PID's D term differentiates (measurement or error) [default: measurement].
         #[arg(long)]
         derivative: Option<skillmem_edge::cli::DerivativeArg>,
+        /// Accepted for symmetry: the figure is small already.
+        #[arg(long)]
+        quick: bool,
         /// Output directory.
         #[arg(long, default_value = "out/fig6")]
         out: PathBuf,
@@ -352,6 +363,9 @@ enum Experiment {
         /// Output directory.
         #[arg(long, default_value = "out/fig8ck")]
         out: PathBuf,
+        /// Accepted for symmetry: the figure is small already (20 samples).
+        #[arg(long)]
+        quick: bool,
     },
     /// Fig. 8b: ILC alone on one Affetto task for every Gaussian window ×
     /// gain factor of a grid (k_P = factor × 8 kPa/%).
@@ -368,11 +382,11 @@ enum Experiment {
         /// Motion duration T, s (1.6–26.6).
         #[arg(long, default_value_t = 5.0)]
         duration: f64,
-        /// Gaussian windows, control steps (comma-separated).
-        #[arg(long, value_delimiter = ',', default_values_t = vec![5, 10, 20, 40, 80])]
+        /// Gaussian windows, control steps (comma-separated) [default: 5,10,20,40,80; --quick 10,20].
+        #[arg(long, value_delimiter = ',')]
         windows: Vec<usize>,
-        /// Gain factors (comma-separated).
-        #[arg(long, value_delimiter = ',', default_values_t = vec![0.25, 0.5, 0.75, 1.0, 1.5, 2.0])]
+        /// Gain factors (comma-separated) [default: 0.25,0.5,0.75,1,1.5,2; --quick 0.75,1.5].
+        #[arg(long, value_delimiter = ',')]
         factors: Vec<f64>,
         /// Output directory.
         #[arg(long, default_value = "out/fig8b")]
@@ -380,6 +394,9 @@ enum Experiment {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// A 2 × 2 grid instead of 5 × 6.
+        #[arg(long)]
+        quick: bool,
     },
 }
 
@@ -481,80 +498,16 @@ fn main() -> anyhow::Result<()> {
     dispatch(Cli::parse().command)
 }
 
-/// The figures `experiment paper` runs, in order: name, file stem, the
-/// arguments at the paper's protocol, and at `--quick` sizes.
-const PAPER: [(&str, &str, &[&str], &[&str]); 6] = [
-    ("fig5", "fig5", &["--plant", "arm2"], &["--plant", "arm2"]),
-    ("fig6", "fig6", &["--plant", "arm2"], &["--plant", "arm2"]),
-    (
-        "fig7",
-        "fig7",
-        &[
-            "--plant",
-            "arm2",
-            "--reps",
-            "10",
-            "--samples",
-            "15",
-            "--seed",
-            "11",
-        ],
-        &[
-            "--plant",
-            "arm2",
-            "--reps",
-            "2",
-            "--samples",
-            "10",
-            "--seed",
-            "11",
-        ],
-    ),
-    (
-        "fig8b",
-        "fig8b",
-        &["--plant", "affetto", "--shape", "50"],
-        &[
-            "--plant",
-            "affetto",
-            "--shape",
-            "50",
-            "--windows",
-            "10,20",
-            "--factors",
-            "0.75,1.5",
-        ],
-    ),
-    (
-        "fig8ck",
-        "fig8ck",
-        &["--plant", "affetto"],
-        &["--plant", "affetto"],
-    ),
-    (
-        "fig9",
-        "fig9",
-        &[
-            "--plant",
-            "affetto",
-            "--reps",
-            "10",
-            "--samples",
-            "30",
-            "--seed",
-            "11",
-        ],
-        &[
-            "--plant",
-            "affetto",
-            "--reps",
-            "2",
-            "--samples",
-            "6",
-            "--seed",
-            "11",
-        ],
-    ),
+/// The figures `experiment paper` runs, in order (the name is also the file
+/// stem), with their arguments; the defaults are the paper's protocol, and
+/// `paper --quick` passes `--quick` on.
+const PAPER: [(&str, &[&str]); 6] = [
+    ("fig5", &["--plant", "arm2"]),
+    ("fig6", &["--plant", "arm2"]),
+    ("fig7", &["--plant", "arm2"]),
+    ("fig8b", &["--plant", "affetto", "--shape", "50"]),
+    ("fig8ck", &["--plant", "affetto"]),
+    ("fig9", &["--plant", "affetto"]),
 ];
 
 /// `experiment paper`: every figure into `out`, and an index.
@@ -567,10 +520,14 @@ fn paper(out: &std::path::Path, quick: bool) -> anyhow::Result<()> {
     } else {
         "At the paper's protocol (10 repetitions of the bootstrapping figures, held-out seed 11).\n\n"
     });
-    for (i, (name, stem, full, small)) in PAPER.iter().enumerate() {
-        let dir = out.join(name);
+    for (i, (name, given)) in PAPER.iter().enumerate() {
+        let (dir, stem) = (out.join(name), name);
+        let mut given = given.to_vec();
+        if quick {
+            given.push("--quick");
+        }
         let mut args = vec!["skillmem-learner", "experiment", name];
-        args.extend_from_slice(if quick { small } else { full });
+        args.extend_from_slice(&given);
         let dir_text = dir.display().to_string();
         args.extend(["--out", dir_text.as_str()]);
         eprintln!(
@@ -589,7 +546,7 @@ fn paper(out: &std::path::Path, quick: bool) -> anyhow::Result<()> {
             .trim_start_matches("# ");
         index.push_str(&format!(
             "## {title}\n\n`skillmem-learner experiment {name} {}` — [numbers]({name}/{stem}.md), `{name}/{stem}.csv`, [SVG]({name}/{stem}.svg)\n\n",
-            if quick { small } else { full }.join(" ")
+            given.join(" ")
         ));
         if dir.join(format!("{stem}.png")).is_file() {
             index.push_str(&format!("![{title}]({name}/{stem}.png)\n\n"));
@@ -775,6 +732,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             seed,
             derivative,
             out,
+            quick: _,
         }) => {
             check_plant("fig5", PlantKind::Arm2, plant)?;
             check_load(load)?;
@@ -793,6 +751,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             duration,
             seed,
             out,
+            quick: _,
         }) => {
             check_plant("fig8ck", PlantKind::Affetto, plant)?;
             anyhow::ensure!(
@@ -811,6 +770,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             load,
             derivative,
             out,
+            quick: _,
         }) => {
             check_plant("fig6", PlantKind::Arm2, plant)?;
             check_load(load)?;
@@ -838,8 +798,28 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             factors,
             out,
             threads,
+            quick,
         }) => {
             check_plant("fig8b", PlantKind::Affetto, plant)?;
+            let or = |given: Vec<f64>, full: &[f64], small: &[f64]| {
+                if !given.is_empty() {
+                    given
+                } else if quick {
+                    small.to_vec()
+                } else {
+                    full.to_vec()
+                }
+            };
+            let windows: Vec<usize> = if windows.is_empty() {
+                if quick {
+                    vec![10, 20]
+                } else {
+                    vec![5, 10, 20, 40, 80]
+                }
+            } else {
+                windows
+            };
+            let factors = or(factors, &[0.25, 0.5, 0.75, 1.0, 1.5, 2.0], &[0.75, 1.5]);
             anyhow::ensure!(
                 (1..=100).contains(&shape),
                 "--shape must be 1..100, not {shape}"
@@ -975,6 +955,7 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         reps,
         samples,
         seed,
+        quick,
         out,
         threads,
         tolerance,
@@ -985,6 +966,14 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
     } = args;
     let skill = figure.skill;
     check_plant(figure.name, skill.plant, plant)?;
+    let (reps, samples) = if quick {
+        (
+            reps.unwrap_or(figure.quick.0),
+            samples.unwrap_or(figure.quick.1),
+        )
+    } else {
+        (reps.unwrap_or(10), samples.unwrap_or(figure.samples))
+    };
     anyhow::ensure!(reps > 0, "--reps must be at least 1");
     anyhow::ensure!(
         derivative.is_none() || skill.plant == PlantKind::Arm2,

@@ -51,6 +51,10 @@ pub struct Figure {
     pub title: &'static str,
     /// The skill.
     pub skill: &'static SkillDef,
+    /// Training samples per repetition at the paper's protocol.
+    pub samples: usize,
+    /// Repetitions and samples of a `--quick` run.
+    pub quick: (usize, usize),
 }
 
 /// Parameters of the experiment.

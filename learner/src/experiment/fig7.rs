@@ -12,4 +12,6 @@ pub const FIG7: Figure = Figure {
     name: "fig7",
     title: "Fig. 7 — arm2 bootstrapping",
     skill: &ARM2,
+    samples: 15,
+    quick: (2, 10),
 };

@@ -12,4 +12,6 @@ pub const FIG9: Figure = Figure {
     name: "fig9",
     title: "Fig. 9 — Affetto bootstrapping",
     skill: &AFFETTO,
+    samples: 30,
+    quick: (2, 6),
 };
