@@ -25,7 +25,7 @@
 //! `edge/<id>/telemetry` (drop), queryables `edge/<id>/exec` and
 //! `status/<id>` (see [`skillmem_shared::keys`]).
 
-use std::collections::{HashMap, VecDeque};
+use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError, TryRecvError};
 use std::sync::{Arc, Mutex};
@@ -40,14 +40,17 @@ use skillmem_robots::station::Station;
 use skillmem_shared::dmp::Theta;
 use skillmem_shared::keys;
 use skillmem_shared::model::ElmModel;
+use skillmem_shared::model_check::{Expected, MAX_BASIS};
 use skillmem_shared::msg::{
     EdgeStatus, ExecRequest, NodeId, RolloutCommand, RolloutId, RolloutOutcome, RolloutReport,
 };
 use skillmem_shared::task::Task;
+use skillmem_shared::task::TaskSpace;
 use skillmem_shared::wire::{self, WireError};
 use skillmem_transport::{Node, Qos, Responder};
 
 use crate::config::EdgeConfig;
+use crate::follow::Follower;
 use crate::link::{link, CommsEnd, Counters, Job, JobTag};
 use crate::rt::control_loop::ControlLoop;
 use crate::rt::pacing::Pacing;
@@ -129,6 +132,7 @@ pub fn run_robot<R: Robot>(
         last_fault: None,
         malformed_packets: 0,
         sensor_packets: 0,
+        rejected: BTreeMap::new(),
     }));
 
     let (tx, rx) = mpsc::channel::<Event>();
@@ -136,6 +140,11 @@ pub fn run_robot<R: Robot>(
     let telemetry = node.publisher(&keys::telemetry(&skill, &id), Qos::Telemetry)?;
     let comms_side = Arc::new(Mutex::new(Comms {
         id: id.clone(),
+        skill_name: skill.to_string(),
+        space: robot.task_space(),
+        dof: robot.dof(),
+        follower: Follower::default(),
+        rejected: BTreeMap::new(),
         builder: JobBuilder::new(robot),
         comms,
         pending: VecDeque::new(),
@@ -170,7 +179,21 @@ pub fn run_robot<R: Robot>(
                     wake.unpark();
                 }
             }
-            Err(e) => tracing::warn!("undecodable rollout command: {e}"),
+            Err(e) => {
+                tracing::warn!("undecodable rollout command: {e}");
+                lock(&comms_side).reject("undecodable");
+                wake.unpark();
+            }
+        })?
+    };
+    // Which learners are alive: a model is taken only from a live one, and
+    // a new session only once the followed learner's token has gone.
+    let _learners = {
+        let comms_side = comms_side.clone();
+        node.watch_liveliness(&keys::alive_learners(&skill), move |learner, alive| {
+            lock(&comms_side)
+                .follower
+                .learner_alive(learner.as_str(), alive);
         })?
     };
     let _model = {
@@ -230,9 +253,13 @@ pub fn run_robot<R: Robot>(
             let mut c = lock(&comms_side);
             match event {
                 Ok(Event::Model(Ok(m))) => c.on_model(m),
-                Ok(Event::Model(Err(e))) => tracing::warn!("undecodable model: {e}"),
+                Ok(Event::Model(Err(e))) => {
+                    tracing::warn!("undecodable model: {e}");
+                    c.reject("undecodable");
+                }
                 Ok(Event::Exec(Ok(req), responder)) => c.on_exec(req, responder),
                 Ok(Event::Exec(Err(e), responder)) => {
+                    c.reject("undecodable");
                     let _ = responder.reply_err(&format!("bad exec request: {e}"));
                 }
                 Err(RecvTimeoutError::Timeout) => {}
@@ -247,6 +274,11 @@ pub fn run_robot<R: Robot>(
             let now = c.headline(&counters);
             let update = (second || published != Some(now)).then(|| StatusUpdate {
                 timing: c.last_timing,
+                rejected: c
+                    .rejected
+                    .iter()
+                    .map(|(k, v)| ((*k).to_string(), *v))
+                    .collect(),
                 last_fault: c.last_fault.clone(),
                 sensor_packets: c
                     .plant_counters
@@ -264,6 +296,7 @@ pub fn run_robot<R: Robot>(
             let json = status.lock().ok().and_then(|mut s| {
                 now.write_to(&mut s);
                 s.timing = u.timing;
+                s.rejected = u.rejected;
                 s.last_fault = u.last_fault;
                 if let Some(p) = u.sensor_packets {
                     s.sensor_packets = p;
@@ -281,7 +314,7 @@ pub fn run_robot<R: Robot>(
     counters.stop.store(true, Ordering::Relaxed);
     control.thread().unpark();
     let _ = control.join();
-    drop((_cmd, _model, _exec, _status, _token));
+    drop((_cmd, _learners, _model, _exec, _status, _token));
     let _ = node.close();
     Ok(())
 }
@@ -289,8 +322,41 @@ pub fn run_robot<R: Robot>(
 /// What the status takes from the comms state besides the headline.
 struct StatusUpdate {
     timing: skillmem_shared::msg::LoopTiming,
+    rejected: BTreeMap<String, u64>,
     last_fault: Option<String>,
     sensor_packets: Option<u64>,
+}
+
+/// Largest |θ| a command may carry (any real feed-forward is far below;
+/// the plant's actuator limits bound what is played in any case).
+const MAX_ABS_THETA: f64 = 1e9;
+
+/// What a command must be before a job is built from it: θ finite and
+/// bounded, a DMP of bounded size (the job's buffers grow with it). The
+/// task's range and θ's shape are the job builder's checks.
+fn command_check(cmd: &RolloutCommand) -> Result<(), (&'static str, String)> {
+    let v = cmd.theta.values();
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(("not_finite", format!("θ[{i}] = {} is not finite", v[i])));
+    }
+    if let Some(i) = v.iter().position(|x| x.abs() > MAX_ABS_THETA) {
+        return Err((
+            "magnitude",
+            format!("|θ[{i}]| = {:e} > {MAX_ABS_THETA:e}", v[i].abs()),
+        ));
+    }
+    if cmd.task.0.iter().any(|x| !x.is_finite()) {
+        return Err(("not_finite", "τ is not finite".into()));
+    }
+    let d = &cmd.dmp;
+    if !(2..=MAX_BASIS).contains(&d.basis)
+        || ![d.k_s, d.width_per_spacing, d.fit_ridge]
+            .iter()
+            .all(|x| x.is_finite() && *x > 0.0)
+    {
+        return Err(("shape", format!("DMP {d:?} out of bounds")));
+    }
+    Ok(())
 }
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
@@ -301,6 +367,7 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Headline {
     model_version: u64,
+    rejected: u64,
     rollouts: u64,
     busy: bool,
     safe: bool,
@@ -326,6 +393,14 @@ impl Headline {
 /// The comms thread's state.
 struct Comms<R: Robot> {
     id: NodeId,
+    /// The skill, the robot's task space and DOF: what a model must fit.
+    skill_name: String,
+    space: TaskSpace,
+    dof: usize,
+    /// The learner session followed ([`crate::follow`]).
+    follower: Follower,
+    /// Messages refused, by reason (reported as the status's `rejected`).
+    rejected: BTreeMap<&'static str, u64>,
     builder: JobBuilder<R>,
     comms: CommsEnd<R::Setup>,
     pending: VecDeque<Job<R::Setup>>,
@@ -350,6 +425,7 @@ impl<R: Robot> Comms<R> {
     fn headline(&self, counters: &Counters) -> Headline {
         Headline {
             model_version: self.model.as_ref().map_or(0, |m| m.version),
+            rejected: self.rejected.values().sum(),
             rollouts: Counters::get(&counters.rollouts),
             busy: self.in_flight > 0 || !self.pending.is_empty(),
             safe: counters.safe.load(Ordering::Relaxed),
@@ -388,6 +464,13 @@ impl<R: Robot> Comms<R> {
         records: &skillmem_transport::Publisher<RolloutReport>,
     ) {
         let version = self.model.as_ref().map_or(0, |m| m.version);
+        if let Err((reason, why)) = command_check(&cmd) {
+            self.reject(reason);
+            tracing::warn!(edge = %self.id, "rollout command refused: {why}");
+            let report = self.report(cmd.id, version, RolloutOutcome::Failed(why));
+            let _ = records.put(&report);
+            return;
+        }
         match self.build(
             JobTag::Command(cmd.id),
             &cmd.task,
@@ -397,21 +480,38 @@ impl<R: Robot> Comms<R> {
         ) {
             Ok(job) => self.pending.push_back(job),
             Err(reason) => {
+                self.reject("refused");
                 let report = self.report(cmd.id, version, RolloutOutcome::Failed(reason));
                 let _ = records.put(&report);
             }
         }
     }
 
+    /// Counts a refused message under `reason`.
+    fn reject(&mut self, reason: &'static str) {
+        *self.rejected.entry(reason).or_insert(0) += 1;
+    }
+
+    /// Takes a model version if it fits this edge and the followed
+    /// learner session; counts it under its reason otherwise.
     fn on_model(&mut self, model: ElmModel) {
-        if self
-            .model
-            .as_ref()
-            .is_none_or(|m| model.version > m.version)
-        {
-            tracing::debug!(edge = %self.id, version = model.version, "model update");
-            self.model = Some(model);
+        let expected = Expected {
+            skill: &self.skill_name,
+            dof: self.dof,
+            space: &self.space,
+        };
+        if let Err(e) = model.check(&expected) {
+            tracing::warn!(edge = %self.id, "model refused: {e}");
+            self.reject(e.reason());
+            return;
         }
+        if let Err(e) = self.follower.admit(&model) {
+            tracing::debug!(edge = %self.id, version = model.version, "model not taken: {e:?}");
+            self.reject(e.reason());
+            return;
+        }
+        tracing::debug!(edge = %self.id, version = model.version, "model update");
+        self.model = Some(model);
     }
 
     fn on_exec(&mut self, req: ExecRequest, responder: Responder<RolloutReport>) {

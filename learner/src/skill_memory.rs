@@ -152,6 +152,9 @@ impl SkillMemory {
             dmp: dmp.clone(),
             input: self.input.clone(),
             beta: self.readout.beta().to_vec(),
+            // Stamped by the learner service when it publishes.
+            learner: String::new(),
+            session: 0,
         }
     }
 

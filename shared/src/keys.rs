@@ -12,7 +12,7 @@
 //! | `skillmem/<skill>/model` | [`ElmModel`] | learner | all edges | reliable, block |
 //! | `skillmem/<skill>/model/latest` (queryable) | () → [`ElmModel`] | learner | edges that join late | — |
 //! | `skillmem/<skill>/predict` (queryable) | [`PredictRequest`] → [`Theta`] | learner | any client | — |
-//! | `skillmem/<skill>/status/<node>` (queryable) | () → JSON [`EdgeStatus`] / [`LearnerStatus`] | edge, learner | any client, any language | — |
+//! | `skillmem/<skill>/status/<node>` (queryable; replies carry the node's own key) | () → JSON [`EdgeStatus`] / [`LearnerStatus`] | edge, learner | any client, any language | — |
 //! | `skillmem/<skill>/status/<edge>` (put on change) | JSON [`EdgeStatus`] | edge | monitors, tests | reliable, block |
 //! | `skillmem/<skill>/alive/edge/<edge>` (liveliness) | — | edge | learner | — |
 //! | `skillmem/<skill>/alive/learner/<learner>` (liveliness) | — | learner | edges, tools | — |

@@ -18,6 +18,7 @@ pub mod config;
 pub mod dmp;
 pub mod keys;
 pub mod model;
+pub mod model_check;
 pub mod msg;
 pub mod rollout;
 pub mod signal;

@@ -119,6 +119,12 @@ pub struct ElmModel {
     pub input: ElmInput,
     /// Readout β, column-major (N columns of H).
     pub beta: Vec<f64>,
+    /// The learner that published it ("" before publication).
+    pub learner: String,
+    /// That learner's session: a random number drawn at its start, so that
+    /// a restarted learner's versions are told from the old ones (0 before
+    /// publication).
+    pub session: u64,
 }
 
 /// The readout `βᵀ h`: one output per column of β (column-major, H rows).

@@ -21,8 +21,8 @@ use crate::msg::{ExecRequest, LoopTiming, PredictRequest, RolloutCommand, Rollou
 
 /// Version of the envelope and of every payload layout (2: rollout stats
 /// carry homing and the plant's delay; 3: rollout records carry chamber
-/// pressures).
-pub const WIRE_VERSION: u8 = 3;
+/// pressures; 4: models carry their learner and its session).
+pub const WIRE_VERSION: u8 = 4;
 const MAGIC: [u8; 2] = *b"SK";
 const HEADER: usize = 4;
 
@@ -88,11 +88,17 @@ pub enum WireError {
     Json(#[from] serde_json::Error),
 }
 
+/// Largest payload encoded or decoded: a length prefix that claims more is
+/// refused before anything is allocated for it (a Fig. 9 rollout record is
+/// ~60 kB, a model ~60 kB).
+pub const MAX_MESSAGE_BYTES: u64 = 16 << 20;
+
 fn options() -> impl Options {
     bincode::DefaultOptions::new()
         .with_fixint_encoding()
         .with_little_endian()
         .reject_trailing_bytes()
+        .with_limit(MAX_MESSAGE_BYTES)
 }
 
 /// Encodes `message` in its envelope.
@@ -193,5 +199,51 @@ mod tests {
             let back: RolloutCommand = decode(&encode(&msg).expect("encodes")).expect("decodes");
             prop_assert_eq!(back, msg);
         }
+
+        /// Any bytes, as every message type: a value or a typed error, never
+        /// a panic.
+        #[test]
+        fn any_bytes_decode_or_fail_cleanly(body in proptest::collection::vec(any::<u8>(), 0..512), kind in 0u8..12, envelope in any::<bool>()) {
+            let mut bytes = Vec::new();
+            if envelope {
+                bytes.extend_from_slice(&[b'S', b'K', WIRE_VERSION, kind]);
+            }
+            bytes.extend_from_slice(&body);
+            let _ = decode::<RolloutCommand>(&bytes);
+            let _ = decode::<RolloutReport>(&bytes);
+            let _ = decode::<ElmModel>(&bytes);
+            let _ = decode::<ExecRequest>(&bytes);
+            let _ = decode::<PredictRequest>(&bytes);
+            let _ = decode::<LoopTiming>(&bytes);
+            let _ = decode::<Theta>(&bytes);
+        }
+
+        /// A command cut anywhere, or with one byte changed, never panics.
+        #[test]
+        fn damaged_commands_fail_cleanly(cut in 0usize..600, flip in 0usize..600, bit in 0u8..8) {
+            let msg = RolloutCommand {
+                id: RolloutId { session: 1, seq: 2 },
+                task: Task(vec![0.5, 1.0]),
+                theta: Theta::zeros(2, 22),
+                dmp: crate::dmp::DmpConfig::default(),
+            };
+            let good = encode(&msg).expect("encodes");
+            let _ = decode::<RolloutCommand>(&good[..cut.min(good.len())]);
+            let mut bad = good.clone();
+            let i = flip % bad.len();
+            bad[i] ^= 1 << bit;
+            let _ = decode::<RolloutCommand>(&bad);
+        }
+    }
+
+    #[test]
+    fn a_length_prefix_beyond_the_limit_is_refused_before_allocating() {
+        // An ExecRequest is a Task, a Vec<f64>: claim 2⁶⁰ values.
+        let mut bytes = vec![b'S', b'K', WIRE_VERSION, <ExecRequest as Message>::KIND];
+        bytes.extend_from_slice(&(1u64 << 60).to_le_bytes());
+        assert!(matches!(
+            decode::<ExecRequest>(&bytes),
+            Err(WireError::Payload(_))
+        ));
     }
 }

@@ -21,11 +21,27 @@ use crate::skill::{Skill, SkillSpec};
 
 /// The learner service of one skill.
 pub struct LearnerService {
+    id: NodeId,
+    /// Drawn at start: stamped on every model version this process publishes.
+    session: u64,
     link: Arc<EdgeLink>,
     skill: Arc<Mutex<Skill>>,
     latest: Arc<Mutex<ElmModel>>,
     models: Publisher<ElmModel>,
     _handles: Vec<Handle>,
+}
+
+/// A session number no earlier process of this learner drew: the clock's
+/// nanoseconds and the process id, mixed (SplitMix64).
+fn new_session() -> u64 {
+    let t = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64);
+    let mut z = t ^ (u64::from(std::process::id()) << 32);
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    (z ^ (z >> 31)).max(1)
 }
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
@@ -54,7 +70,11 @@ impl LearnerService {
     ) -> anyhow::Result<Self> {
         let skill_name = NodeId::new(&skill.spec().name)?;
         let dmp = skill.spec().dmp.clone();
-        let latest = Arc::new(Mutex::new(skill.memory().snapshot(&dmp)));
+        let session = new_session();
+        let mut first = skill.memory().snapshot(&dmp);
+        first.learner = id.to_string();
+        first.session = session;
+        let latest = Arc::new(Mutex::new(first));
         let skill = Arc::new(Mutex::new(skill));
         let link = EdgeLink::new(node.clone(), skill_name.clone(), timeout)?;
         let models = node.publisher(&keys::model(&skill_name), Qos::Reliable)?;
@@ -100,6 +120,7 @@ impl LearnerService {
                     skill: name.clone(),
                     model_version: m.version,
                     samples: m.samples,
+                    session: m.session,
                     edges: link2
                         .upgrade()
                         .map(|l| l.live().iter().map(ToString::to_string).collect())
@@ -110,6 +131,8 @@ impl LearnerService {
         }
         handles.push(node.token(&keys::alive_learner(&skill_name, &id))?);
         Ok(Self {
+            id,
+            session,
             link,
             skill,
             latest,
@@ -136,8 +159,17 @@ impl LearnerService {
         lock(&self.latest).clone()
     }
 
-    /// Records and publishes a new model version.
-    pub fn publish(&self, model: ElmModel) {
+    /// This process's session (on every model it publishes).
+    #[must_use]
+    pub fn session(&self) -> u64 {
+        self.session
+    }
+
+    /// Records and publishes a new model version, stamped with this
+    /// learner and its session.
+    pub fn publish(&self, mut model: ElmModel) {
+        model.learner = self.id.to_string();
+        model.session = self.session;
         {
             let mut latest = lock(&self.latest);
             if model.version < latest.version {

@@ -35,6 +35,12 @@ pub struct EdgeStatus {
     /// Sensor packets received (network plants).
     #[serde(default)]
     pub sensor_packets: u64,
+    /// Messages refused, by reason: `undecodable`, `skill`, `shape`,
+    /// `not_finite`, `magnitude`, `weights` (a model's input layer is not
+    /// its seed's), `learner_not_alive`, `session`, `stale` (models),
+    /// `refused` (a command the robot cannot run).
+    #[serde(default)]
+    pub rejected: std::collections::BTreeMap<String, u64>,
 }
 
 /// What a learner reports about itself.
@@ -50,4 +56,7 @@ pub struct LearnerStatus {
     pub samples: u64,
     /// Live edges it sees.
     pub edges: Vec<String>,
+    /// Its session (on every model it publishes; new at each start).
+    #[serde(default)]
+    pub session: u64,
 }

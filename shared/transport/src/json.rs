@@ -35,11 +35,14 @@ impl Node {
     where
         F: Fn() -> Vec<u8> + Send + Sync + 'static,
     {
+        // Replies carry this node's own key, not the query's expression: a
+        // client asking `status/*` gets one reply per node, told apart.
+        let own = zenoh::key_expr::KeyExpr::try_from(key.to_string()).map_err(z)?;
         let queryable = self
             .session()
             .declare_queryable(key.to_string())
             .callback(move |q| {
-                let _ = q.reply(q.key_expr().clone(), f()).wait();
+                let _ = q.reply(own.clone(), f()).wait();
             })
             .wait()
             .map_err(z)?;

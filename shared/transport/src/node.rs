@@ -70,6 +70,9 @@ pub struct Publisher<M> {
 /// Replies to one query with `Rep`; dropping it ends the reply stream.
 pub struct Responder<Rep> {
     query: zenoh::query::Query,
+    /// The queryable's own key: replies carry it, not the query's (possibly
+    /// wildcard) expression, so that each replying node is told apart.
+    key: zenoh::key_expr::KeyExpr<'static>,
     _reply: PhantomData<fn(Rep)>,
 }
 
@@ -205,6 +208,7 @@ impl Node {
         Rep: Message + 'static,
         F: Fn(Result<Req, WireError>, Responder<Rep>) + Send + Sync + 'static,
     {
+        let own = zenoh::key_expr::KeyExpr::try_from(query.key().to_string()).map_err(z)?;
         let queryable = self
             .session
             .declare_queryable(query.key().to_string())
@@ -217,6 +221,7 @@ impl Node {
                     wire::decode::<Req>(&bytes),
                     Responder {
                         query: q,
+                        key: own.clone(),
                         _reply: PhantomData,
                     },
                 )
@@ -304,7 +309,7 @@ impl<Rep: Message> Responder<Rep> {
     /// Sends the reply.
     pub fn reply(&self, reply: &Rep) -> Result<(), TransportError> {
         self.query
-            .reply(self.query.key_expr().clone(), wire::encode(reply)?)
+            .reply(self.key.clone(), wire::encode(reply)?)
             .wait()
             .map_err(z)
     }

@@ -1,0 +1,234 @@
+//! What an edge checks of a model version before it uses it.
+//!
+//! A model arrives from the network; an edge computes PS(τ) from it and
+//! plays the result on a robot. [`ElmModel::check`] accepts it only if it
+//! is a model *of this edge's skill* that decodes to θ of the robot's
+//! shape: the skill name, θ's DOF and values per DOF against the robot and
+//! the model's own DMP, the DMP within bounds, the task space the robot's,
+//! every array of the size it must have, the input weights exactly those of
+//! their recorded seed (they are not learnt, so any other value is
+//! corruption or forgery), every value finite and β within
+//! [`MAX_ABS_BETA`]. Which versions and sessions to follow is the edge's
+//! business (`edge/src/follow.rs`).
+
+use thiserror::Error;
+
+use crate::model::{ElmInput, ElmModel};
+use crate::task::TaskSpace;
+
+/// Largest |β| accepted: far above what a memory learns (|θ| of a few
+/// thousand at most for kPa-scaled Affetto weights), far below what
+/// overflows a readout.
+pub const MAX_ABS_BETA: f64 = 1e9;
+/// Most hidden units accepted (the paper: 50).
+pub const MAX_HIDDEN: usize = 4096;
+/// Most DMP basis functions accepted (the paper: 20).
+pub const MAX_BASIS: usize = 256;
+
+/// What the receiving edge expects.
+#[derive(Clone, Copy, Debug)]
+pub struct Expected<'a> {
+    /// Its skill.
+    pub skill: &'a str,
+    /// Its robot's DOF.
+    pub dof: usize,
+    /// Its robot's task space.
+    pub space: &'a TaskSpace,
+}
+
+/// Why a model was refused; [`ModelRejection::reason`] is its key in an
+/// edge's `rejected` counts.
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum ModelRejection {
+    /// Another skill's model.
+    #[error("model of skill {got:?}, this edge runs {want:?}")]
+    Skill {
+        /// In the model.
+        got: String,
+        /// The edge's.
+        want: String,
+    },
+    /// Sizes that do not fit the robot or each other.
+    #[error("model shape: {0}")]
+    Shape(String),
+    /// A NaN or infinity.
+    #[error("model {0} is not finite")]
+    NotFinite(&'static str),
+    /// β beyond [`MAX_ABS_BETA`].
+    #[error("model β has |β| = {0:e} > {MAX_ABS_BETA:e}")]
+    Magnitude(f64),
+    /// Input weights that are not those of their seed.
+    #[error("model input weights are not those of seed {0}")]
+    Weights(u64),
+}
+
+impl ModelRejection {
+    /// The key of its count.
+    #[must_use]
+    pub fn reason(&self) -> &'static str {
+        match self {
+            Self::Skill { .. } => "skill",
+            Self::Shape(_) => "shape",
+            Self::NotFinite(_) => "not_finite",
+            Self::Magnitude(_) => "magnitude",
+            Self::Weights(_) => "weights",
+        }
+    }
+}
+
+fn finite(v: &[f64], what: &'static str) -> Result<(), ModelRejection> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(ModelRejection::NotFinite(what))
+    }
+}
+
+impl ElmModel {
+    /// Accepts the model only if it fits `expected` (module doc).
+    ///
+    /// # Errors
+    /// The first check that fails.
+    pub fn check(&self, expected: &Expected<'_>) -> Result<(), ModelRejection> {
+        let shape = |m: String| Err(ModelRejection::Shape(m));
+        if self.skill != expected.skill {
+            return Err(ModelRejection::Skill {
+                got: self.skill.clone(),
+                want: expected.skill.to_string(),
+            });
+        }
+        let dmp = &self.dmp;
+        if !(2..=MAX_BASIS).contains(&dmp.basis) {
+            return shape(format!("dmp.basis = {} outside 2..={MAX_BASIS}", dmp.basis));
+        }
+        finite(&[dmp.k_s, dmp.width_per_spacing, dmp.fit_ridge], "dmp")?;
+        if self.dof != expected.dof || self.per_dof != dmp.params_per_dof() {
+            return shape(format!(
+                "θ of {} × {}, the robot takes {} × {}",
+                self.dof,
+                self.per_dof,
+                expected.dof,
+                dmp.params_per_dof()
+            ));
+        }
+        let input = &self.input;
+        if input.space() != expected.space {
+            return shape("another task space".into());
+        }
+        let hidden = input.hidden();
+        if hidden == 0 || hidden > MAX_HIDDEN {
+            return shape(format!("{hidden} hidden units outside 1..={MAX_HIDDEN}"));
+        }
+        let outputs = self.dof * self.per_dof;
+        if self.beta.len() != hidden * outputs {
+            return shape(format!(
+                "β has {} values, {hidden} × {outputs} expected",
+                self.beta.len()
+            ));
+        }
+        finite(&self.beta, "β")?;
+        let max = self.beta.iter().fold(0.0_f64, |m, b| m.max(b.abs()));
+        if max > MAX_ABS_BETA {
+            return Err(ModelRejection::Magnitude(max));
+        }
+        // The input layer is fixed by its seed: regenerate and compare
+        // (also covers the sizes and finiteness of W_inp and b).
+        if *input != ElmInput::new(expected.space.clone(), hidden, input.seed()) {
+            return Err(ModelRejection::Weights(input.seed()));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dmp::DmpConfig;
+    use crate::task::TaskAxis;
+    use proptest::prelude::*;
+
+    fn space() -> TaskSpace {
+        TaskSpace::new(vec![
+            TaskAxis {
+                name: "shape".into(),
+                low: 0.0,
+                high: 1.0,
+            },
+            TaskAxis {
+                name: "load_kg".into(),
+                low: 0.0,
+                high: 2.0,
+            },
+        ])
+        .expect("valid")
+    }
+
+    fn model() -> ElmModel {
+        let dmp = DmpConfig::default();
+        ElmModel {
+            skill: "arm2".into(),
+            version: 3,
+            samples: 3,
+            dof: 2,
+            per_dof: dmp.params_per_dof(),
+            input: ElmInput::new(space(), 50, 7),
+            beta: vec![0.5; 50 * 2 * dmp.params_per_dof()],
+            dmp,
+            learner: "learner-1".into(),
+            session: 42,
+        }
+    }
+
+    fn expected(space: &TaskSpace) -> Expected<'_> {
+        Expected {
+            skill: "arm2",
+            dof: 2,
+            space,
+        }
+    }
+
+    #[test]
+    fn a_model_of_the_skill_passes_and_each_defect_is_named() {
+        let s = space();
+        assert_eq!(model().check(&expected(&s)), Ok(()));
+        let reason = |m: ElmModel| m.check(&expected(&s)).expect_err("refused").reason();
+        let mut m = model();
+        m.skill = "affetto".into();
+        assert_eq!(reason(m), "skill");
+        let mut m = model();
+        m.beta[7] = f64::NAN;
+        assert_eq!(reason(m), "not_finite");
+        let mut m = model();
+        m.beta[7] = 1e12;
+        assert_eq!(reason(m), "magnitude");
+        let mut m = model();
+        m.beta.push(0.0);
+        assert_eq!(reason(m), "shape");
+        let mut m = model();
+        m.dof = 6;
+        assert_eq!(reason(m), "shape");
+        let mut m = model();
+        m.dmp.basis = 100_000;
+        assert_eq!(reason(m), "shape");
+        let mut m = model();
+        m.input = ElmInput::new(space(), 50, 8);
+        assert_eq!(
+            m.check(&expected(&s)),
+            Ok(()),
+            "another seed's own weights are fine"
+        );
+    }
+
+    proptest! {
+        /// Any single value of β changed to a non-finite or huge number is refused.
+        #[test]
+        fn no_bad_beta_passes(i in 0usize..2200, bad in prop_oneof![
+            Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY), 1e10f64..1e300,
+        ]) {
+            let s = space();
+            let mut m = model();
+            m.beta[i] = bad;
+            prop_assert!(m.check(&expected(&s)).is_err());
+        }
+    }
+}
