@@ -254,6 +254,27 @@ impl EdgeConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Any text, and any damage to a valid file: a configuration or an
+        /// error that names the file, never a panic.
+        #[test]
+        fn any_text_is_a_config_or_an_error_naming_the_file(
+            text in "\\PC{0,200}",
+            cut in 0usize..120,
+            junk in "[\\[\\]=\"a-z0-9 \n.]{0,12}",
+        ) {
+            if let Err(e) = EdgeConfig::from_toml(&text, "fuzz.toml") {
+                prop_assert!(e.to_string().contains("fuzz.toml"), "{}", e);
+            }
+            let good = "[edge]\nid = \"e1\"\npacing = \"max\"\n[zenoh]\nlisten = [\"tcp/127.0.0.1:7451\"]\n";
+            let damaged = format!("{}{junk}{}", &good[..cut.min(good.len())], &good[cut.min(good.len())..]);
+            if let Err(e) = EdgeConfig::from_toml(&damaged, "fuzz.toml") {
+                prop_assert!(e.to_string().contains("fuzz.toml"), "{}", e);
+            }
+        }
+    }
 
     #[test]
     fn errors_name_the_field_or_the_line() {

@@ -150,6 +150,27 @@ impl LearnerConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Any text, and any damage to a valid file: a configuration or an
+        /// error that names the file, never a panic.
+        #[test]
+        fn any_text_is_a_config_or_an_error_naming_the_file(
+            text in "\\PC{0,200}",
+            cut in 0usize..90,
+            junk in "[\\[\\]=\"a-z0-9 \n._]{0,12}",
+        ) {
+            if let Err(e) = LearnerConfig::from_toml(&text, "fuzz.toml") {
+                prop_assert!(e.to_string().contains("fuzz.toml"), "{}", e);
+            }
+            let good = "[learner]\nid = \"l\"\nmemory_dir = \"m\"\n[session]\nsamples = 3\n[zenoh]\n";
+            let damaged = format!("{}{junk}{}", &good[..cut.min(good.len())], &good[cut.min(good.len())..]);
+            if let Err(e) = LearnerConfig::from_toml(&damaged, "fuzz.toml") {
+                prop_assert!(e.to_string().contains("fuzz.toml"), "{}", e);
+            }
+        }
+    }
 
     #[test]
     fn rejects_unknown_fields_and_bad_values_naming_them() {
