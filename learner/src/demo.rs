@@ -197,14 +197,7 @@ pub fn run(cfg: &DemoConfig) -> anyhow::Result<DemoSummary> {
     models.extend(session.snapshots.iter().cloned());
     let mse = evaluate(service.link(), &live, &models, &test, recorder.as_ref())?;
     if let Some(r) = recorder {
-        let path = r.path().to_path_buf();
-        let s = r.finish()?;
-        eprintln!(
-            "demo: recorded {} rollouts ({} messages) into {}",
-            s.rollouts,
-            s.messages,
-            path.display()
-        );
+        r.finish_and_report()?;
     }
     let test_mse: Vec<f64> = mse.iter().map(|m| mean(m)).collect();
     let zero_ffwd_mse = test_mse[0];

@@ -715,7 +715,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             )?;
             eprintln!("session done: model version {}", service.latest().version);
             if let Some(r) = recorder {
-                finish_recording(r)?;
+                r.finish_and_report()?;
             }
             if keep_serving {
                 serve_until(&service, &shutdown);
@@ -909,19 +909,6 @@ fn memory_command(command: MemoryCommand) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Finishes a `--record` file and says what it holds.
-fn finish_recording(r: skillmem_learner::record::Recorder) -> anyhow::Result<()> {
-    let path = r.path().to_path_buf();
-    let s = r.finish()?;
-    eprintln!(
-        "recorded {} rollouts ({} messages) into {}",
-        s.rollouts,
-        s.messages,
-        path.display()
-    );
-    Ok(())
-}
-
 fn check_load(load: f64) -> anyhow::Result<()> {
     anyhow::ensure!(
         (0.0..=2.0).contains(&load),
@@ -1078,7 +1065,7 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
     )?;
     bar.finish_and_clear();
     if let Some(r) = recorder {
-        finish_recording(r)?;
+        r.finish_and_report()?;
     }
     let summary = bootstrap::write(&result, &out)?;
     println!("{summary}");

@@ -319,6 +319,19 @@ impl Recorder {
         });
     }
 
+    /// [`Recorder::finish`], then says on stderr what the file holds.
+    pub fn finish_and_report(self) -> anyhow::Result<RecordingSummary> {
+        let path = self.path.clone();
+        let s = self.finish()?;
+        eprintln!(
+            "recorded {} rollouts ({} messages) into {}",
+            s.rollouts,
+            s.messages,
+            path.display()
+        );
+        Ok(s)
+    }
+
     /// Writes the rest and the summary; returns what the file holds.
     pub fn finish(mut self) -> anyhow::Result<RecordingSummary> {
         drop(self.tx.take());

@@ -43,6 +43,16 @@ fn upper(s: &Stat) -> f64 {
     s.mean + s.half.unwrap_or(0.0)
 }
 
+/// The 95 % band of `stats` as a polygon, its lower edge clipped at
+/// `floor`; `None` with one repetition.
+fn band_of(stats: &[Stat], floor: f64) -> Option<Vec<(f64, f64)>> {
+    stats.iter().any(|s| s.half.is_some()).then(|| {
+        let up: Vec<(f64, f64)> = stats.iter().map(|s| (s.n, upper(s))).collect();
+        let down: Vec<(f64, f64)> = stats.iter().map(|s| (s.n, lower(s).max(floor))).collect();
+        band(&up, &down)
+    })
+}
+
 impl BootstrapChart {
     fn panel_test<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
         let m = self.test.last().map_or(1.0, |s| s.n.max(1.0));
@@ -70,12 +80,10 @@ impl BootstrapChart {
             .light_line_style(WHITE.mix(0.0))
             .draw()?;
         let colour = PALETTE[0];
-        if self.test.iter().any(|s| s.half.is_some()) {
-            let up: Vec<(f64, f64)> = self.test.iter().map(|s| (s.n, upper(s))).collect();
-            let down: Vec<(f64, f64)> = self.test.iter().map(|s| (s.n, lower(s).max(lo))).collect();
+        if let Some(points) = band_of(&self.test, lo) {
             chart
                 .draw_series(std::iter::once(Polygon::new(
-                    band(&up, &down),
+                    points,
                     colour.mix(0.25).filled(),
                 )))?
                 .label("95 % band")
@@ -128,15 +136,9 @@ impl BootstrapChart {
             .light_line_style(WHITE.mix(0.0))
             .draw()?;
         let colour = PALETTE[1];
-        if self.rollouts.iter().any(|s| s.half.is_some()) {
-            let up: Vec<(f64, f64)> = self.rollouts.iter().map(|s| (s.n, upper(s))).collect();
-            let down: Vec<(f64, f64)> = self
-                .rollouts
-                .iter()
-                .map(|s| (s.n, lower(s).max(0.0)))
-                .collect();
+        if let Some(points) = band_of(&self.rollouts, 0.0) {
             chart.draw_series(std::iter::once(Polygon::new(
-                band(&up, &down),
+                points,
                 colour.mix(0.25).filled(),
             )))?;
         }
