@@ -100,11 +100,18 @@ pub struct CommsEnd<S> {
     pub counters: Arc<Counters>,
 }
 
+/// Most jobs on the control side at once (queued, playing, or finished and
+/// not yet taken back): the comms side hands a job over only below it, so
+/// the `done` ring, of this capacity, can never be full when the control
+/// thread returns a job. Two: one playing while the next waits, which is
+/// what a pipelined learner needs.
+pub const MAX_IN_FLIGHT: usize = 2;
+
 /// Creates the three rings and the counters.
 #[must_use]
 pub fn link<S>(sample_capacity: usize) -> (RtEnd<S>, CommsEnd<S>) {
     let (jobs_tx, jobs_rx) = RingBuffer::new(1);
-    let (done_tx, done_rx) = RingBuffer::new(2);
+    let (done_tx, done_rx) = RingBuffer::new(MAX_IN_FLIGHT);
     let (samples_tx, samples_rx) = RingBuffer::new(sample_capacity);
     let counters = Arc::new(Counters::default());
     (

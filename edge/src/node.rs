@@ -51,7 +51,7 @@ use skillmem_transport::{Node, Qos, Responder};
 
 use crate::config::EdgeConfig;
 use crate::follow::Follower;
-use crate::link::{link, CommsEnd, Counters, Job, JobTag};
+use crate::link::{link, CommsEnd, Counters, Job, JobTag, MAX_IN_FLIGHT};
 use crate::rt::control_loop::ControlLoop;
 use crate::rt::pacing::Pacing;
 use crate::rt::scheduling::request_realtime;
@@ -547,18 +547,7 @@ impl<R: Robot> Comms<R> {
 
     /// Moves jobs to the control thread, reports finished ones, drains timing samples.
     fn pump(&mut self, records: &skillmem_transport::Publisher<RolloutReport>) {
-        while let Some(job) = self.pending.pop_front() {
-            match self.comms.jobs.push(job) {
-                Ok(()) => {
-                    self.in_flight += 1;
-                    self.control_thread.unpark();
-                }
-                Err(rtrb::PushError::Full(job)) => {
-                    self.pending.push_front(job);
-                    break;
-                }
-            }
-        }
+        self.hand_over();
         while let Ok(job) = self.comms.done.pop() {
             self.in_flight -= 1;
             let Job {
@@ -594,8 +583,30 @@ impl<R: Robot> Comms<R> {
                 }
             }
         }
+        // Room again for what finished: the next job starts at once.
+        self.hand_over();
         while let Ok(s) = self.comms.samples.pop() {
             self.timing.record(s);
+        }
+    }
+
+    /// Hands pending jobs to the control thread while fewer than
+    /// [`MAX_IN_FLIGHT`] are on its side (so its `done` ring never fills).
+    fn hand_over(&mut self) {
+        while self.in_flight < MAX_IN_FLIGHT {
+            let Some(job) = self.pending.pop_front() else {
+                break;
+            };
+            match self.comms.jobs.push(job) {
+                Ok(()) => {
+                    self.in_flight += 1;
+                    self.control_thread.unpark();
+                }
+                Err(rtrb::PushError::Full(job)) => {
+                    self.pending.push_front(job);
+                    break;
+                }
+            }
         }
     }
 

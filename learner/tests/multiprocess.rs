@@ -250,3 +250,55 @@ fn an_edge_executes_from_its_local_model_with_the_learner_stopped() {
         record.mse()
     );
 }
+
+/// Pipelined rollouts (several commands in flight on one edge, as a test set
+/// is run): every one comes back, in order, with its own record. Once a
+/// finished job could be dropped when the control side held more jobs than
+/// its return ring had room for; the edge now keeps at most
+/// `link::MAX_IN_FLIGHT` there (its control thread asserts it in this build).
+#[test]
+fn a_burst_of_pipelined_rollouts_all_come_back() {
+    use skillmem_learner::runner::RolloutRunner;
+    use skillmem_learner::service::edges::RemoteRunner;
+    use skillmem_shared::dmp::Theta;
+
+    let port = 17_540;
+    let service = learner(port);
+    let _edges =
+        EdgeProcesses::spawn(&program(), "edge-", 1, port + 1, port, "max").expect("spawn");
+    let live = service.link().wait_for_edges(1, WAIT);
+    assert_eq!(live.len(), 1);
+    let spec = arm2_spec(3);
+    let mut runner = RemoteRunner {
+        link: service.link().clone(),
+        edge: live[0].clone(),
+        dmp: spec.dmp.clone(),
+    };
+    let jobs: Vec<(Task, Theta)> = (0..120)
+        .map(|i| {
+            let mut theta = Theta::zeros(2, spec.dmp.params_per_dof());
+            theta.of_dof_mut(0)[5] = i as f64 * 1e-3;
+            (
+                Task(vec![ShapeFamily::shape_of_index(1 + i % 100), 1.0]),
+                theta,
+            )
+        })
+        .collect();
+    let start = Instant::now();
+    let records = runner.rollout_many(&jobs);
+    assert!(
+        start.elapsed() < Duration::from_secs(30),
+        "{:?}",
+        start.elapsed()
+    );
+    for (i, r) in records.iter().enumerate() {
+        let r = r.as_ref().unwrap_or_else(|e| panic!("rollout {i}: {e}"));
+        // Each record is its own job's: the feed-forward it played.
+        let u0 = runner.rollout(&jobs[i].0, &jobs[i].1).expect("rollout");
+        assert_eq!(r.u_ffwd, u0.u_ffwd, "rollout {i}");
+        if i >= 10 {
+            break;
+        }
+    }
+    assert_eq!(records.len(), 120);
+}

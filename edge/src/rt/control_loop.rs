@@ -122,8 +122,10 @@ impl<T: Station> ControlLoop<T> {
             };
             if let State::Playing(mut job) = std::mem::replace(&mut self.state, next) {
                 job.fault = fault;
-                // Capacity 2 and at most one job in flight: never full.
-                let _ = self.end.done.push(job);
+                // The comms side keeps at most MAX_IN_FLIGHT jobs on this
+                // side, the ring's capacity: never full (link.rs).
+                let pushed = self.end.done.push(job);
+                debug_assert!(pushed.is_ok(), "done ring full: a job lost");
                 self.end.counters.rollouts.fetch_add(1, Ordering::Relaxed);
                 if let Some(w) = &self.waker {
                     w.unpark();
