@@ -302,3 +302,58 @@ fn a_burst_of_pipelined_rollouts_all_come_back() {
     }
     assert_eq!(records.len(), 120);
 }
+
+/// An edge killed (SIGKILL) in the middle of a session: its rollout in flight
+/// fails at once (its liveliness token went away), its task goes to the
+/// other edge, and the session consolidates every task.
+#[test]
+fn a_killed_edge_hands_its_task_to_another() {
+    let port = 17_560;
+    let service = learner(port);
+    let mut edges =
+        EdgeProcesses::spawn(&program(), "edge-", 2, port + 1, port, "max").expect("spawn");
+    let live = service.link().wait_for_edges(2, WAIT);
+    assert_eq!(live.len(), 2);
+    service.greet_new_edges(Duration::ZERO);
+    let victim = edges.ids()[0].clone();
+    let (tx, rx) = mpsc::channel::<()>();
+    let killer = std::thread::spawn(move || {
+        // Kill the first edge as soon as the first task is consolidated.
+        let _ = rx.recv_timeout(Duration::from_secs(30));
+        edges.kill(0);
+        edges
+    });
+    let start = Instant::now();
+    let tx = std::sync::Mutex::new(Some(tx));
+    let eight: Vec<Task> = (0..8)
+        .map(|i| {
+            Task(vec![
+                ShapeFamily::shape_of_index(1 + 13 * i),
+                (0.3 * i as f64) % 2.0,
+            ])
+        })
+        .collect();
+    let result = train(
+        &service,
+        eight,
+        &live,
+        &|_, _| {
+            if let Some(tx) = tx.lock().expect("lock").take() {
+                let _ = tx.send(());
+            }
+        },
+        None,
+    )
+    .expect("the session completes on the surviving edge");
+    let _edges = killer.join().expect("killer");
+    assert_eq!(result.reports.len(), 8, "every task consolidated");
+    assert_eq!(result.snapshots.last().map(|m| m.version), Some(8));
+    // Well inside the 60 s rollout time-out: the loss was seen, not waited out.
+    assert!(
+        start.elapsed() < Duration::from_secs(30),
+        "{:?}",
+        start.elapsed()
+    );
+    let by_victim = result.reports.iter().filter(|(e, _)| *e == victim).count();
+    assert!(by_victim < 8, "the surviving edge learnt the rest");
+}

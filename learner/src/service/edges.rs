@@ -49,11 +49,32 @@ pub enum RemoteError {
     /// No subscriber for the edge's commands.
     #[error("edge {0} is not listening for commands")]
     NotListening(NodeId),
+    /// The edge's liveliness token went away (it died, or the network
+    /// between us did) before its record came: the rollout is lost.
+    #[error("edge {0} was lost before it reported the rollout")]
+    EdgeLost(NodeId),
+}
+
+impl RemoteError {
+    /// True if `e` (a runner's error) is an [`RemoteError::EdgeLost`]: its
+    /// task belongs on another edge.
+    #[must_use]
+    pub fn is_edge_lost(e: &(dyn std::error::Error + 'static)) -> bool {
+        let mut cur: Option<&(dyn std::error::Error + 'static)> = Some(e);
+        while let Some(err) = cur {
+            if matches!(err.downcast_ref::<Self>(), Some(Self::EdgeLost(_))) {
+                return true;
+            }
+            cur = err.source();
+        }
+        false
+    }
 }
 
 #[derive(Default)]
 struct Shared {
-    waiting: Mutex<HashMap<RolloutId, mpsc::Sender<RolloutReport>>>,
+    /// Rollouts sent and not reported, with the edge they went to.
+    waiting: Mutex<HashMap<RolloutId, (NodeId, mpsc::Sender<RolloutReport>)>>,
     live: Mutex<BTreeSet<NodeId>>,
     changed: Condvar,
     rollouts: Mutex<HashMap<NodeId, u64>>,
@@ -88,7 +109,7 @@ impl EdgeLink {
             let shared = shared.clone();
             node.subscribe(&keys::all_rollout_reports(&skill), move |m| match m {
                 Ok(report) => {
-                    if let Some(tx) = lock(&shared.waiting).remove(&report.id) {
+                    if let Some((_, tx)) = lock(&shared.waiting).remove(&report.id) {
                         let _ = tx.send(report);
                     }
                 }
@@ -105,6 +126,11 @@ impl EdgeLink {
                     }
                 } else {
                     live.remove(&edge);
+                    drop(live);
+                    // Its rollouts in flight will never report: dropping
+                    // their senders wakes their waiters with EdgeLost now,
+                    // not at the time-out.
+                    lock(&shared.waiting).retain(|_, (e, _)| *e != edge);
                 }
                 shared.changed.notify_all();
             })?
@@ -214,7 +240,13 @@ impl EdgeLink {
             seq: self.seq.fetch_add(1, Ordering::Relaxed),
         };
         let (tx, rx) = mpsc::channel();
-        lock(&self.shared.waiting).insert(id, tx);
+        lock(&self.shared.waiting).insert(id, (edge.clone(), tx));
+        // After the insert: an edge lost from here on has its entry removed
+        // by the liveliness callback; one lost before is caught here.
+        if !lock(&self.shared.live).contains(edge) {
+            lock(&self.shared.waiting).remove(&id);
+            return Err(RemoteError::EdgeLost(edge.clone()));
+        }
         let cmd = RolloutCommand {
             id,
             task: task.clone(),
@@ -235,12 +267,15 @@ impl EdgeLink {
     /// Waits (at most the link's time-out) for a sent rollout's record.
     pub fn wait(&self, pending: Pending) -> Result<RolloutRecord, RemoteError> {
         let Pending { id, edge, rx } = pending;
-        let report = rx.recv_timeout(self.timeout).map_err(|_| {
+        let report = rx.recv_timeout(self.timeout).map_err(|e| {
             lock(&self.shared.waiting).remove(&id);
-            RemoteError::Timeout {
-                edge: edge.clone(),
-                seq: id.seq,
-                timeout_s: self.timeout.as_secs_f64(),
+            match e {
+                mpsc::RecvTimeoutError::Disconnected => RemoteError::EdgeLost(edge.clone()),
+                mpsc::RecvTimeoutError::Timeout => RemoteError::Timeout {
+                    edge: edge.clone(),
+                    seq: id.seq,
+                    timeout_s: self.timeout.as_secs_f64(),
+                },
             }
         })?;
         *lock(&self.shared.rollouts).entry(edge.clone()).or_insert(0) += 1;

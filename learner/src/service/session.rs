@@ -6,19 +6,21 @@
 //! [`super::edges::RemoteRunner`]), then consolidates (τ, θ*) into the shared
 //! memory (locked briefly, so consolidations are serialised) and publishes the
 //! new model version to every edge. A task started while another is being
-//! learnt begins from the model version current at its start.
+//! learnt begins from the model version current at its start. An edge lost
+//! mid-task (its liveliness token gone: the rollout in flight fails at once
+//! with `EdgeLost`) gives its task back to the queue, for another edge; the
+//! session fails only if every edge is lost.
 
 use std::collections::VecDeque;
 use std::sync::{Mutex, PoisonError};
 use std::time::Duration;
 
-use anyhow::Context;
 use skillmem_shared::dmp::{DmpConfig, MapCache, Theta};
 use skillmem_shared::model::ElmModel;
 use skillmem_shared::msg::NodeId;
 use skillmem_shared::task::Task;
 
-use super::edges::{EdgeLink, RemoteRunner};
+use super::edges::{EdgeLink, RemoteError, RemoteRunner};
 use super::learner::LearnerService;
 use crate::optimize::optimize;
 use crate::record::Recorder;
@@ -140,8 +142,23 @@ fn run(
                         };
                         let (theta0, prior) = lock(service.skill()).begin_task(&task)?;
                         let outcome =
-                            optimize(runner.as_mut(), &task, theta0, ilc, &mut maps, prior)
-                                .with_context(|| format!("training task {:?} on {edge}", task.0))?;
+                            match optimize(runner.as_mut(), &task, theta0, ilc, &mut maps, prior) {
+                                Ok(o) => o,
+                                // Its edge is gone: the task goes back to the
+                                // queue for another edge, this worker ends.
+                                Err(e) if RemoteError::is_edge_lost(&e) => {
+                                    tracing::warn!(
+                                        "edge {edge} lost during task {:?}: re-queued",
+                                        task.0
+                                    );
+                                    lock(queue).push_front((tag, task));
+                                    return Ok(());
+                                }
+                                Err(e) => {
+                                    return Err(anyhow::Error::new(e)
+                                        .context(format!("training task {:?} on {edge}", task.0)))
+                                }
+                            };
                         let (report, snapshot) = {
                             let mut s = lock(service.skill());
                             let report = s.finish_session_task(&task, &outcome, tag)?;
@@ -162,6 +179,11 @@ fn run(
             .collect();
         join_all(workers, "training")
     })?;
+    let left = lock(&queue).len();
+    anyhow::ensure!(
+        left == 0,
+        "{left} training tasks left: every edge of the session was lost"
+    );
     let mut r = result.into_inner().unwrap_or_else(PoisonError::into_inner);
     r.snapshots.sort_by_key(|m| m.version);
     Ok(r)
