@@ -17,7 +17,8 @@
 //!
 //! Anti-windup: the integrator does not integrate while the output is
 //! saturated in the direction the error pushes (conditional integration),
-//! and `|k_I ∫e|` never exceeds `u_max`. Units for arm2: rad in, N·m out;
+//! and `|k_I ∫e|` never exceeds `u_max`; a NaN input commands 0 N·m and is
+//! not integrated (`tests/actuator_limits.rs`). Units for arm2: rad in, N·m out;
 //! defaults `k_P = 80 / 40 N·m/rad`, `k_I = 50 / 25 N·m/(rad·s)`,
 //! `k_D = 10 / 5 N·m·s/rad`, `u_max = 60 N·m`, run at 1 kHz.
 
@@ -141,11 +142,18 @@ impl FeedbackController for Pid {
                 Derivative::Error => qd_ref[j] - sensed.dq[j],
             };
             let raw = g.kp * e + g.ki * self.integral[j] + g.kd * rate + u_ffwd[j];
-            let u = raw.clamp(-g.limit, g.limit);
+            // A NaN anywhere upstream (a sensor, a feed-forward) commands no
+            // torque rather than NaN; the clamp bounds everything else.
+            let u = if raw.is_nan() {
+                0.0
+            } else {
+                raw.clamp(-g.limit, g.limit)
+            };
             let sat = u != raw;
             saturated |= sat;
-            // Integrate unless saturated with the error pushing further out.
-            if !sat || (raw > g.limit) != (e > 0.0) {
+            // Integrate unless saturated with the error pushing further out
+            // (and never a non-finite error: the integral stays usable).
+            if e.is_finite() && (!sat || (raw > g.limit) != (e > 0.0)) {
                 self.integral[j] += e * self.period_s;
                 if g.ki > 0.0 {
                     let bound = g.limit / g.ki;
