@@ -19,7 +19,8 @@
 //! This stops a stale, replayed or cross-session model, and a peer that
 //! invents a session. A peer that copies the live session's numbers into a
 //! well-formed model with a higher version is stopped only by the router's
-//! access control (`deploy/`), which keeps non-learner identities from
+//! access control (`deploy/zenoh/router.json5`, tested in
+//! `learner/tests/router_acl.rs`), which keeps non-learner identities from
 //! publishing on the model key at all.
 
 use std::collections::HashMap;

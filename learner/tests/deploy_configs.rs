@@ -1,4 +1,5 @@
-//! Every file in deploy/ parses with the loader that will read it.
+//! Every file in deploy/ parses with the loader that will read it (scripts:
+//! run by the tests that use them).
 
 use std::path::{Path, PathBuf};
 
@@ -52,6 +53,17 @@ fn every_file_in_deploy_parses() {
                 assert!(ok, "{}: unexpected ExecStart {exec}", path.display());
             }
             Some("md") => continue,
+            // Scripts run by the tests that use them (router_acl.rs runs
+            // the lab-CA script); here: a shell script with its shebang.
+            Some("sh") => {
+                let text = std::fs::read_to_string(path).expect("read");
+                assert!(
+                    text.starts_with("#!/usr/bin/env bash\nset")
+                        || text.starts_with("#!/usr/bin/env bash\n#"),
+                    "{}: not a bash script",
+                    path.display()
+                );
+            }
             _ => panic!("{}: unexpected file in deploy/", path.display()),
         }
         checked += 1;
