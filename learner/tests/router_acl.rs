@@ -238,32 +238,13 @@ fn exercise(dir: &Path, learner: PathBuf, edge_zenoh: PathBuf, evil_zenoh: PathB
         Duration::from_secs(60),
     )
     .expect("service");
-    let edge_toml = dir.join("edge-1.toml");
-    std::fs::write(
-        &edge_toml,
-        format!(
-            "[edge]\nid = \"edge-1\"\nskill = \"arm2\"\nplant = \"arm2\"\npacing = \"max\"\n\n[zenoh]\nconfig_file = {:?}\nmode = \"client\"\n",
+    let _edge = common::EdgeChild::start(
+        dir,
+        "edge-1",
+        &format!(
+            "config_file = {:?}\nmode = \"client\"",
             edge_zenoh.display().to_string()
         ),
-    )
-    .expect("edge config");
-    /// Kills the edge however the test ends.
-    struct Child(std::process::Child);
-    impl Drop for Child {
-        fn drop(&mut self) {
-            let _ = self.0.kill();
-            let _ = self.0.wait();
-        }
-    }
-    let _edge = Child(
-        std::process::Command::new(env!("CARGO_BIN_EXE_skillmem-learner"))
-            .arg("edge-worker")
-            .arg("--config")
-            .arg(&edge_toml)
-            .stdin(std::process::Stdio::null())
-            .stdout(std::process::Stdio::null())
-            .spawn()
-            .expect("edge starts"),
     );
     let edge_id = NodeId::new("edge-1").expect("valid");
     {

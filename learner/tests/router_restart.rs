@@ -3,7 +3,6 @@
 //! other again when it is back (zenoh clients reconnect and redeclare), and
 //! training goes on: the edge takes the learner's next model version.
 
-use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -50,32 +49,12 @@ fn everyone_reconnects_after_a_router_restart() {
         Duration::from_secs(60),
     )
     .expect("service");
-    struct Child(std::process::Child);
-    impl Drop for Child {
-        fn drop(&mut self) {
-            let _ = self.0.kill();
-            let _ = self.0.wait();
-        }
-    }
     let dir = std::env::temp_dir().join(format!("skillmem-rr-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("dir");
-    let toml = dir.join("edge.toml");
-    std::fs::write(
-        &toml,
-        format!(
-            "[edge]\nid = \"edge-1\"\nskill = \"arm2\"\nplant = \"arm2\"\npacing = \"max\"\n\n[zenoh]\nmode = \"client\"\nconnect = [\"tcp/127.0.0.1:{PORT}\"]\n"
-        ),
-    )
-    .expect("edge config");
-    let _edge = Child(
-        std::process::Command::new(PathBuf::from(env!("CARGO_BIN_EXE_skillmem-learner")))
-            .arg("edge-worker")
-            .arg("--config")
-            .arg(&toml)
-            .stdin(std::process::Stdio::null())
-            .stdout(std::process::Stdio::null())
-            .spawn()
-            .expect("edge starts"),
+    let _edge = common::EdgeChild::start(
+        &dir,
+        "edge-1",
+        &format!("mode = \"client\"\nconnect = [\"tcp/127.0.0.1:{PORT}\"]"),
     );
     let edge = NodeId::new("edge-1").expect("valid");
     let link = service.link();

@@ -42,3 +42,41 @@ pub fn wait_status(
         }
     }
 }
+
+/// An arm2 edge process (`edge-worker --config`) whose `[zenoh]` section is
+/// `zenoh` (TOML lines), written to `dir/<id>.toml`; killed when dropped,
+/// however the test ends.
+#[allow(dead_code)] // not every test binary that includes this module uses it
+pub struct EdgeChild(std::process::Child);
+
+#[allow(dead_code)]
+impl EdgeChild {
+    /// Starts edge `id` with the given `[zenoh]` lines.
+    pub fn start(dir: &std::path::Path, id: &str, zenoh: &str) -> Self {
+        let toml = dir.join(format!("{id}.toml"));
+        std::fs::write(
+            &toml,
+            format!(
+                "[edge]\nid = \"{id}\"\nskill = \"arm2\"\nplant = \"arm2\"\npacing = \"max\"\n\n[zenoh]\n{zenoh}\n"
+            ),
+        )
+        .expect("edge config");
+        Self(
+            std::process::Command::new(env!("CARGO_BIN_EXE_skillmem-learner"))
+                .arg("edge-worker")
+                .arg("--config")
+                .arg(&toml)
+                .stdin(std::process::Stdio::null())
+                .stdout(std::process::Stdio::null())
+                .spawn()
+                .expect("edge starts"),
+        )
+    }
+}
+
+impl Drop for EdgeChild {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
