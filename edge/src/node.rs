@@ -133,6 +133,8 @@ pub fn run_robot<R: Robot>(
         malformed_packets: 0,
         sensor_packets: 0,
         rejected: BTreeMap::new(),
+        records_held: 0,
+        records_dropped: 0,
     }));
 
     let (tx, rx) = mpsc::channel::<Event>();
@@ -145,6 +147,8 @@ pub fn run_robot<R: Robot>(
         dof: robot.dof(),
         follower: Follower::default(),
         rejected: BTreeMap::new(),
+        undelivered: VecDeque::new(),
+        records_dropped: 0,
         builder: JobBuilder::new(robot),
         comms,
         pending: VecDeque::new(),
@@ -266,6 +270,7 @@ pub fn run_robot<R: Robot>(
                 Err(RecvTimeoutError::Disconnected) => break,
             }
             c.pump(&records);
+            c.flush(&records);
             let timing = second.then(|| {
                 let t = c.timing.snapshot(&counters);
                 c.last_timing = t;
@@ -274,6 +279,8 @@ pub fn run_robot<R: Robot>(
             let now = c.headline(&counters);
             let update = (second || published != Some(now)).then(|| StatusUpdate {
                 timing: c.last_timing,
+                records_held: c.undelivered.len() as u64,
+                records_dropped: c.records_dropped,
                 rejected: c
                     .rejected
                     .iter()
@@ -297,6 +304,8 @@ pub fn run_robot<R: Robot>(
                 now.write_to(&mut s);
                 s.timing = u.timing;
                 s.rejected = u.rejected;
+                s.records_held = u.records_held;
+                s.records_dropped = u.records_dropped;
                 s.last_fault = u.last_fault;
                 if let Some(p) = u.sensor_packets {
                     s.sensor_packets = p;
@@ -322,10 +331,16 @@ pub fn run_robot<R: Robot>(
 /// What the status takes from the comms state besides the headline.
 struct StatusUpdate {
     timing: skillmem_shared::msg::LoopTiming,
+    records_held: u64,
+    records_dropped: u64,
     rejected: BTreeMap<String, u64>,
     last_fault: Option<String>,
     sensor_packets: Option<u64>,
 }
+
+/// Records an edge holds while nobody subscribes to them (≈ 13 kB each for
+/// arm2, 60 kB for Affetto).
+const MAX_UNDELIVERED: usize = 64;
 
 /// Largest |θ| a command may carry (any real feed-forward is far below;
 /// the plant's actuator limits bound what is played in any case).
@@ -368,6 +383,7 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 struct Headline {
     model_version: u64,
     rejected: u64,
+    held: usize,
     rollouts: u64,
     busy: bool,
     safe: bool,
@@ -401,6 +417,10 @@ struct Comms<R: Robot> {
     follower: Follower,
     /// Messages refused, by reason (reported as the status's `rejected`).
     rejected: BTreeMap<&'static str, u64>,
+    /// Records of finished rollouts nobody subscribed to yet, oldest first.
+    undelivered: VecDeque<RolloutReport>,
+    /// Records dropped from a full `undelivered`.
+    records_dropped: u64,
     builder: JobBuilder<R>,
     comms: CommsEnd<R::Setup>,
     pending: VecDeque<Job<R::Setup>>,
@@ -426,6 +446,7 @@ impl<R: Robot> Comms<R> {
         Headline {
             model_version: self.model.as_ref().map_or(0, |m| m.version),
             rejected: self.rejected.values().sum(),
+            held: self.undelivered.len(),
             rollouts: Counters::get(&counters.rollouts),
             busy: self.in_flight > 0 || !self.pending.is_empty(),
             safe: counters.safe.load(Ordering::Relaxed),
@@ -570,9 +591,7 @@ impl<R: Robot> Comms<R> {
             match tag {
                 JobTag::Command(id) => {
                     let report = self.report(id, model_version, outcome);
-                    if let Err(e) = records.put(&report) {
-                        tracing::warn!("cannot publish a record: {e}");
-                    }
+                    self.deliver(records, report);
                 }
                 JobTag::Exec(n) => {
                     let report =
@@ -587,6 +606,37 @@ impl<R: Robot> Comms<R> {
         self.hand_over();
         while let Ok(s) = self.comms.samples.pop() {
             self.timing.record(s);
+        }
+    }
+
+    /// Publishes a finished rollout's record, or holds it while nobody
+    /// subscribes to records (the learner or the router away): up to
+    /// [`MAX_UNDELIVERED`], the oldest dropped and counted beyond; held
+    /// records go out, oldest first, once a subscriber is back.
+    fn deliver(
+        &mut self,
+        records: &skillmem_transport::Publisher<RolloutReport>,
+        report: RolloutReport,
+    ) {
+        self.undelivered.push_back(report);
+        if self.undelivered.len() > MAX_UNDELIVERED {
+            self.undelivered.pop_front();
+            self.records_dropped += 1;
+        }
+        self.flush(records);
+    }
+
+    /// Sends the held records if a subscriber is known.
+    fn flush(&mut self, records: &skillmem_transport::Publisher<RolloutReport>) {
+        if self.undelivered.is_empty() || !records.has_subscribers() {
+            return;
+        }
+        while let Some(r) = self.undelivered.pop_front() {
+            if let Err(e) = records.put(&r) {
+                tracing::warn!("cannot publish a record: {e}");
+                self.undelivered.push_front(r);
+                return;
+            }
         }
     }
 

@@ -357,3 +357,52 @@ fn a_killed_edge_hands_its_task_to_another() {
     let by_victim = result.reports.iter().filter(|(e, _)| *e == victim).count();
     assert!(by_victim < 8, "the surviving edge learnt the rest");
 }
+
+/// A record nobody subscribes to (the learner or the router away when the
+/// rollout ends) is held by the edge and delivered once a subscriber is
+/// back; the status counts what is held.
+#[test]
+fn a_record_nobody_hears_is_held_and_delivered_later() {
+    use skillmem_shared::dmp::Theta;
+    use skillmem_shared::msg::{RolloutCommand, RolloutId, RolloutReport};
+    use skillmem_transport::Qos;
+
+    let port = 17_580;
+    // No learner: the test's node sends a command and does not listen yet.
+    let node = Node::open(&ZenohConfig::loopback(port, &[])).expect("zenoh");
+    let edges = EdgeProcesses::spawn(&program(), "edge-", 1, port + 1, port, "max").expect("spawn");
+    let edge = edges.ids()[0].clone();
+    let skill = NodeId::new("arm2").expect("valid");
+    let commands = node
+        .publisher(&keys::rollout_command(&skill, &edge), Qos::Reliable)
+        .expect("publisher");
+    assert!(commands.wait_matching(WAIT).expect("matching"));
+    let spec = arm2_spec(3);
+    let id = RolloutId { session: 5, seq: 1 };
+    commands
+        .put(&RolloutCommand {
+            id,
+            task: Task(vec![0.3, 1.0]),
+            theta: Theta::zeros(2, spec.dmp.params_per_dof()),
+            dmp: spec.dmp.clone(),
+        })
+        .expect("put");
+    let held = wait_status(&node, &edge, |s| s.rollouts == 1 && s.records_held == 1);
+    assert!(held.is_some(), "the edge holds the record nobody heard");
+    // A subscriber comes: the held record arrives.
+    let (tx, rx) = mpsc::channel::<RolloutReport>();
+    let _records = node
+        .subscribe(&keys::rollout_report(&skill, &edge), move |m| {
+            if let Ok(r) = m {
+                let _ = tx.send(r);
+            }
+        })
+        .expect("subscribe");
+    let report = rx
+        .recv_timeout(Duration::from_secs(10))
+        .expect("the held record arrives");
+    assert_eq!(report.id, id);
+    assert!(matches!(report.outcome, RolloutOutcome::Done(_)));
+    let s = wait_status(&node, &edge, |s| s.records_held == 0).expect("status");
+    assert_eq!(s.records_dropped, 0);
+}

@@ -41,6 +41,13 @@ pub struct EdgeStatus {
     /// `refused` (a command the robot cannot run).
     #[serde(default)]
     pub rejected: std::collections::BTreeMap<String, u64>,
+    /// Records of finished rollouts held while nobody subscribes to them
+    /// (the learner or the router away); sent when a subscriber is back.
+    #[serde(default)]
+    pub records_held: u64,
+    /// Records dropped because more were held than the edge keeps.
+    #[serde(default)]
+    pub records_dropped: u64,
 }
 
 /// What a learner reports about itself.

@@ -70,6 +70,16 @@ impl<M: Message> Publisher<M> {
     pub fn wait_matching(&self, timeout: Duration) -> Result<bool, TransportError> {
         wait_for_subscriber(&self.inner, timeout)
     }
+
+    /// Whether a subscriber is known now (no wait; `true` when zenoh cannot
+    /// tell, so that a message is put rather than held).
+    #[must_use]
+    pub fn has_subscribers(&self) -> bool {
+        self.inner
+            .matching_status()
+            .wait()
+            .map_or(true, |m| m.matching())
+    }
 }
 
 /// Waits until `publisher` has a matching subscriber, at most `timeout`.
