@@ -172,9 +172,36 @@ pub fn check_load(load_kg: f64) -> Result<(), SimulateError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
 
     fn read(text: &str) -> Result<TorqueSeries, SimulateError> {
         read_torques(text.as_bytes(), 0.001)
+    }
+
+    proptest! {
+        /// Any text, and any damage to a valid file: a series of finite
+        /// values or a typed error (a line number where there is one),
+        /// never a panic.
+        #[test]
+        fn any_csv_is_a_series_or_a_typed_error(
+            text in "\\PC{0,300}",
+            cut in 0usize..60,
+            junk in "[,.0-9a-z \n\"-]{0,8}",
+        ) {
+            if let Ok(s) = read(&text) {
+                prop_assert!(s.tau.iter().flatten().all(|x| x.is_finite()));
+            }
+            let good = "t,tau1,tau2\n0,1,2\n0.001,1.5,2.5\n0.002,1,2\n";
+            let at = cut.min(good.len());
+            let damaged = format!("{}{junk}{}", &good[..at], &good[at..]);
+            match read(&damaged) {
+                Ok(s) => prop_assert!(s.tau.iter().flatten().all(|x| x.is_finite())),
+                Err(SimulateError::BadValue { line, .. } | SimulateError::Spacing { line, .. }) => {
+                    prop_assert!(line >= 1);
+                }
+                Err(_) => {}
+            }
+        }
     }
 
     #[test]
