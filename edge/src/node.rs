@@ -40,7 +40,7 @@ use skillmem_robots::station::Station;
 use skillmem_shared::dmp::Theta;
 use skillmem_shared::keys;
 use skillmem_shared::model::ElmModel;
-use skillmem_shared::model_check::{Expected, MAX_BASIS};
+use skillmem_shared::model_check::{check_dmp, Expected};
 use skillmem_shared::msg::{
     EdgeStatus, ExecRequest, NodeId, RolloutCommand, RolloutId, RolloutOutcome, RolloutReport,
 };
@@ -363,15 +363,7 @@ fn command_check(cmd: &RolloutCommand) -> Result<(), (&'static str, String)> {
     if cmd.task.0.iter().any(|x| !x.is_finite()) {
         return Err(("not_finite", "τ is not finite".into()));
     }
-    let d = &cmd.dmp;
-    if !(2..=MAX_BASIS).contains(&d.basis)
-        || ![d.k_s, d.width_per_spacing, d.fit_ridge]
-            .iter()
-            .all(|x| x.is_finite() && *x > 0.0)
-    {
-        return Err(("shape", format!("DMP {d:?} out of bounds")));
-    }
-    Ok(())
+    check_dmp(&cmd.dmp).map_err(|why| ("shape", why))
 }
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {

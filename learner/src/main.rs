@@ -801,25 +801,13 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             quick,
         }) => {
             check_plant("fig8b", PlantKind::Affetto, plant)?;
-            let or = |given: Vec<f64>, full: &[f64], small: &[f64]| {
-                if !given.is_empty() {
-                    given
-                } else if quick {
-                    small.to_vec()
-                } else {
-                    full.to_vec()
-                }
-            };
-            let windows: Vec<usize> = if windows.is_empty() {
-                if quick {
-                    vec![10, 20]
-                } else {
-                    vec![5, 10, 20, 40, 80]
-                }
-            } else {
-                windows
-            };
-            let factors = or(factors, &[0.25, 0.5, 0.75, 1.0, 1.5, 2.0], &[0.75, 1.5]);
+            let windows = given_or(windows, quick, &[5, 10, 20, 40, 80], &[10, 20]);
+            let factors = given_or(
+                factors,
+                quick,
+                &[0.25, 0.5, 0.75, 1.0, 1.5, 2.0],
+                &[0.75, 1.5],
+            );
             anyhow::ensure!(
                 (1..=100).contains(&shape),
                 "--shape must be 1..100, not {shape}"
@@ -907,6 +895,15 @@ fn memory_command(command: MemoryCommand) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// A list flag's values, else its default at full or `--quick` size.
+fn given_or<T: Clone>(given: Vec<T>, quick: bool, full: &[T], small: &[T]) -> Vec<T> {
+    match (given.is_empty(), quick) {
+        (false, _) => given,
+        (true, true) => small.to_vec(),
+        (true, false) => full.to_vec(),
+    }
 }
 
 fn check_load(load: f64) -> anyhow::Result<()> {

@@ -13,6 +13,7 @@
 
 use thiserror::Error;
 
+use crate::dmp::DmpConfig;
 use crate::model::{ElmInput, ElmModel};
 use crate::task::TaskSpace;
 
@@ -76,6 +77,27 @@ impl ModelRejection {
     }
 }
 
+/// A DMP an edge may build jobs with: 2..=[`MAX_BASIS`] basis functions
+/// (the job's buffers grow with them), every parameter finite and > 0.
+/// Shared by the model and the command checks.
+///
+/// # Errors
+/// What is out of bounds, in words.
+pub fn check_dmp(dmp: &DmpConfig) -> Result<(), String> {
+    if !(2..=MAX_BASIS).contains(&dmp.basis) {
+        return Err(format!("dmp.basis = {} outside 2..={MAX_BASIS}", dmp.basis));
+    }
+    let params = [
+        ("k_s", dmp.k_s),
+        ("width_per_spacing", dmp.width_per_spacing),
+        ("fit_ridge", dmp.fit_ridge),
+    ];
+    match params.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
+        Some((name, v)) => Err(format!("dmp.{name} = {v}: must be finite and > 0")),
+        None => Ok(()),
+    }
+}
+
 fn finite(v: &[f64], what: &'static str) -> Result<(), ModelRejection> {
     if v.iter().all(|x| x.is_finite()) {
         Ok(())
@@ -98,10 +120,7 @@ impl ElmModel {
             });
         }
         let dmp = &self.dmp;
-        if !(2..=MAX_BASIS).contains(&dmp.basis) {
-            return shape(format!("dmp.basis = {} outside 2..={MAX_BASIS}", dmp.basis));
-        }
-        finite(&[dmp.k_s, dmp.width_per_spacing, dmp.fit_ridge], "dmp")?;
+        check_dmp(dmp).map_err(ModelRejection::Shape)?;
         if self.dof != expected.dof || self.per_dof != dmp.params_per_dof() {
             return shape(format!(
                 "θ of {} × {}, the robot takes {} × {}",
@@ -143,7 +162,6 @@ impl ElmModel {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dmp::DmpConfig;
     use crate::task::TaskAxis;
     use proptest::prelude::*;
 

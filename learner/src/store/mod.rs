@@ -142,38 +142,28 @@ impl Meta {
     }
 
     fn check(&self, wanted: &Self, path: &Path) -> Result<(), StoreError> {
-        let differs = |field: &'static str, stored: String, wanted: String| {
-            (stored != wanted).then(|| StoreError::Mismatch {
+        fn same<T: PartialEq + std::fmt::Debug>(
+            path: &Path,
+            field: &'static str,
+            stored: &T,
+            wanted: &T,
+        ) -> Result<(), StoreError> {
+            if stored == wanted {
+                return Ok(());
+            }
+            Err(StoreError::Mismatch {
                 path: path.to_path_buf(),
                 field,
-                stored,
-                wanted,
+                stored: format!("{stored:?}"),
+                wanted: format!("{wanted:?}"),
             })
-        };
-        let checks = [
-            differs("format", self.format.to_string(), wanted.format.to_string()),
-            differs("skill", self.skill.clone(), wanted.skill.clone()),
-            differs(
-                "memory",
-                format!("{:?}", self.memory),
-                format!("{:?}", wanted.memory),
-            ),
-            differs("dof", self.dof.to_string(), wanted.dof.to_string()),
-            differs(
-                "per_dof",
-                self.per_dof.to_string(),
-                wanted.per_dof.to_string(),
-            ),
-            differs(
-                "space",
-                format!("{:?}", self.space),
-                format!("{:?}", wanted.space),
-            ),
-        ];
-        match checks.into_iter().flatten().next() {
-            Some(e) => Err(e),
-            None => Ok(()),
         }
+        same(path, "format", &self.format, &wanted.format)?;
+        same(path, "skill", &self.skill, &wanted.skill)?;
+        same(path, "memory", &self.memory, &wanted.memory)?;
+        same(path, "dof", &self.dof, &wanted.dof)?;
+        same(path, "per_dof", &self.per_dof, &wanted.per_dof)?;
+        same(path, "space", &self.space, &wanted.space)
     }
 }
 
