@@ -23,8 +23,15 @@
 //! bare sleeper with the same period and no work counts the wake-ups that
 //! come a period late: the platform's share, in the same run (as the raw
 //! ping-pong is the hop's).
+//!
+//! **rt --flood** — the same, while a [`HostilePeer`] floods every key with
+//! its volleys back to back and answers every command to the realtime edge
+//! with forged reports: the edge's comms thread decodes and refuses all of
+//! it beside the loop; the loop's overruns, against the run without the
+//! flood and against the sleeper, say whether any of it reached the loop.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -40,6 +47,7 @@ use skillmem_shared::task::Task;
 use skillmem_shared::wire;
 use skillmem_transport::{Node, ZenohConfig};
 
+use skillmem_learner::hostile::HostilePeer;
 use skillmem_learner::service::edges::{EdgeLink, RemoteError};
 use skillmem_learner::service::learner::LearnerService;
 use skillmem_learner::service::session::train;
@@ -233,10 +241,16 @@ pub struct RtResult {
     pub cpu: usize,
     /// Steal time on that CPU during the run, ms (`None`: not reported).
     pub steal_ms: Option<u64>,
+    /// Hostile volleys put during the run (`--flood`; 0 without).
+    pub volleys: u64,
+    /// Rollout reports the learner refused, by reason.
+    pub learner_rejected: BTreeMap<String, u64>,
+    /// The learner's model version at the end (the edge's should be it).
+    pub learner_version: u64,
 }
 
 /// The realtime-loop benchmark, with `load_edges` max-pacing edges training too.
-pub fn rt(port: u16, seconds: u64, load_edges: usize) -> anyhow::Result<RtResult> {
+pub fn rt(port: u16, seconds: u64, load_edges: usize, flood: bool) -> anyhow::Result<RtResult> {
     let node = Arc::new(Node::open(&ZenohConfig::loopback(port, &[]))?);
     let service = LearnerService::start(
         node,
@@ -251,11 +265,21 @@ pub fn rt(port: u16, seconds: u64, load_edges: usize) -> anyhow::Result<RtResult
         .link()
         .wait_for_edges(1 + load_edges, Duration::from_secs(30));
     anyhow::ensure!(live.len() == 1 + load_edges, "edges did not come up");
-    let stop = AtomicBool::new(false);
+    let rt_id = NodeId::new("rt-1")?;
+    let skill = NodeId::new("arm2")?;
+    let peer = if flood {
+        let evil = Node::open(&ZenohConfig::loopback(port + 40, &[port, port + 1]))?;
+        let peer = HostilePeer::connect(evil, &skill, &rt_id, arm2_spec(1).dmp)?;
+        let mimic = peer.mimic()?;
+        Some((peer, mimic))
+    } else {
+        None
+    };
+    let volleys = AtomicU64::new(0);
+    let (stop, done) = (AtomicBool::new(false), AtomicBool::new(false));
     let cpu = realtime_cpu();
     let steal_before = steal_ms(cpu);
     let start = Instant::now();
-    let rt_id = NodeId::new("rt-1")?;
     // Each edge trains in its own thread, one task per session, so the
     // max-pacing edge keeps the machine busy all the time.
     let baseline = std::thread::scope(|s| -> anyhow::Result<Baseline> {
@@ -284,13 +308,28 @@ pub fn rt(port: u16, seconds: u64, load_edges: usize) -> anyhow::Result<RtResult
                 })
             })
             .collect();
-        let sleeper = s.spawn(|| baseline(&stop, Duration::from_millis(1)));
+        // The sleeper and the flood last as long as the loop is measured:
+        // until the trainers have finished their tasks in hand.
+        let sleeper = s.spawn(|| baseline(&done, Duration::from_millis(1)));
+        let flood = peer.as_ref().map(|(peer, _)| {
+            s.spawn(|| -> anyhow::Result<()> {
+                while !done.load(Ordering::Relaxed) {
+                    peer.volley()?;
+                    volleys.fetch_add(1, Ordering::Relaxed);
+                }
+                Ok(())
+            })
+        });
         std::thread::sleep(Duration::from_secs(seconds));
         stop.store(true, Ordering::Relaxed);
-        for t in trainers {
-            t.join()
-                .map_err(|_| anyhow::anyhow!("trainer panicked"))??;
+        let trained = trainers
+            .into_iter()
+            .try_for_each(|t| t.join().map_err(|_| anyhow::anyhow!("trainer panicked"))?);
+        done.store(true, Ordering::Relaxed);
+        if let Some(f) = flood {
+            f.join().map_err(|_| anyhow::anyhow!("flood panicked"))??;
         }
+        trained?;
         sleeper
             .join()
             .map_err(|_| anyhow::anyhow!("baseline sleeper panicked"))
@@ -299,7 +338,7 @@ pub fn rt(port: u16, seconds: u64, load_edges: usize) -> anyhow::Result<RtResult
     let steal = steal_before
         .zip(steal_ms(cpu))
         .map(|(a, b)| b.saturating_sub(a));
-    let skill = NodeId::new("arm2")?;
+    drop(peer);
     // Telemetry reaches the status once a second; take the freshest.
     std::thread::sleep(Duration::from_millis(1100));
     let raw = service
@@ -316,5 +355,8 @@ pub fn rt(port: u16, seconds: u64, load_edges: usize) -> anyhow::Result<RtResult
         seconds: seconds_run,
         cpu,
         steal_ms: steal,
+        volleys: volleys.into_inner(),
+        learner_rejected: service.link().rejected(),
+        learner_version: service.latest().version,
     })
 }

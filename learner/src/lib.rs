@@ -10,13 +10,15 @@
 //! * [`record`] — MCAP recordings of every rollout and task (`--record`);
 //! * [`plot`] — the experiments' SVG and PNG plots;
 //! * [`experiment`] — the paper's experiments;
-//! * [`service`] — the learner over zenoh: edges, the shared memory, sessions.
+//! * [`service`] — the learner over zenoh: edges, the shared memory, sessions;
+//! * [`hostile`] — the attacker a deployment is checked against (tests, `bench rt --flood`).
 
 pub mod config;
 pub mod delay;
 pub mod demo;
 pub mod experiment;
 pub mod filter;
+pub mod hostile;
 pub mod ilc;
 pub mod optimize;
 pub mod oselm;

@@ -186,6 +186,10 @@ enum Bench {
         /// Max-pacing edges training beside it (a saturating load).
         #[arg(long, default_value_t = 0)]
         load_edges: usize,
+        /// Flood every key with a hostile peer's forgeries and garbage, back
+        /// to back, and forge reports for every command (issue 10).
+        #[arg(long)]
+        flood: bool,
     },
 }
 
@@ -587,8 +591,9 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             seconds,
             port,
             load_edges,
+            flood,
         }) => {
-            let r = bench::rt(port, seconds, load_edges)?;
+            let r = bench::rt(port, seconds, load_edges, flood)?;
             let t = r.status.timing;
             println!(
                 "realtime edge over {:.1} s while training ({} rollouts in all): {} ticks, {} overruns ({:.2} per 10,000), period error p50 {} µs, p99 {} µs, max {} µs; tick p50 {} µs, p99 {} µs; scheduling: {}",
@@ -619,6 +624,18 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                     r.cpu
                 ),
                 None => println!("steal time on CPU {}: not reported by this kernel", r.cpu),
+            }
+            if flood {
+                println!(
+                    "hostile flood: {} volleys ({:.1} per s); the realtime edge refused {:?} and holds model version {} (the learner's: {}), {} faults; the learner refused {:?}",
+                    r.volleys,
+                    r.volleys as f64 / r.seconds,
+                    r.status.rejected,
+                    r.status.model_version,
+                    r.learner_version,
+                    r.status.faults,
+                    r.learner_rejected
+                );
             }
             Ok(())
         }

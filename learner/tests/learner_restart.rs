@@ -15,6 +15,10 @@ use std::time::{Duration, Instant};
 
 use skillmem_learner::service::spawn::{EdgeProcesses, EdgeProgram};
 use skillmem_learner::store::{self, export};
+use skillmem_shared::msg::{EdgeStatus, NodeId};
+use skillmem_transport::{Node, ZenohConfig};
+
+mod common;
 
 const SAMPLES: &str = "8";
 
@@ -97,6 +101,16 @@ fn a_learner_killed_mid_session_resumes_on_its_memory_and_loses_nothing() {
 
     // The session uninterrupted.
     run(train(port, &reference));
+    // A monitor of the edge's status (the edge follows each learner's
+    // session), opened once the edge listens: a peer does not retry its
+    // `connect` endpoints.
+    let monitor = Node::open(&ZenohConfig::loopback(port + 5, &[port + 1])).expect("zenoh");
+    let edge = NodeId::new("edge-1").expect("valid");
+    let edge_at = |what: &str, ready: &dyn Fn(&EdgeStatus) -> bool| {
+        common::wait_status(&monitor, "arm2", &edge, ready)
+            .unwrap_or_else(|| panic!("the edge did not report {what}"))
+    };
+    edge_at("the reference's last version", &|s| s.model_version == 8);
 
     // The same session, killed (SIGKILL) right after its second version.
     let mut child = train(port, &crashed)
@@ -121,6 +135,12 @@ fn a_learner_killed_mid_session_resumes_on_its_memory_and_loses_nothing() {
     );
 
     eprintln!("killed after {done_before} consolidated samples");
+    // The edge left the finished session for the new one (a version lower
+    // than the one it held: a new session, not a version jump) and kept
+    // running while no learner was there.
+    let mid = edge_at("the killed learner's versions", &|s| {
+        (2..=done_before).contains(&s.model_version)
+    });
     // Restarted: it resumes, redoing only the task(s) in flight.
     let log = run(train(port, &crashed));
     assert!(
@@ -138,6 +158,10 @@ fn a_learner_killed_mid_session_resumes_on_its_memory_and_loses_nothing() {
     let (_, sa, _) = store::inspect(&reference, store::fresh_state).expect("inspect");
     let (_, sb, _) = store::inspect(&crashed, store::fresh_state).expect("inspect");
     assert_eq!(sa, sb);
+    let end = edge_at("the resumed session's last version", &|s| {
+        s.model_version == 8 && s.rollouts > mid.rollouts
+    });
+    assert_eq!(end.faults, 0);
     let _ = std::fs::remove_dir_all(&reference);
     let _ = std::fs::remove_dir_all(&crashed);
 }

@@ -194,6 +194,26 @@ pub fn node_of_liveliness(key: &str) -> Option<NodeId> {
     key.rsplit('/').next().and_then(|n| NodeId::new(n).ok())
 }
 
+/// The edge whose key a rollout report was put on
+/// (`skillmem/<skill>/edge/<edge>/record`); `None` for any other key.
+#[must_use]
+pub fn edge_of_report(key: &str) -> Option<NodeId> {
+    let mut parts = key.split('/');
+    match (
+        parts.next(),
+        parts.next(),
+        parts.next(),
+        parts.next(),
+        parts.next(),
+        parts.next(),
+    ) {
+        (Some(ROOT), Some(_), Some("edge"), Some(edge), Some("record"), None) => {
+            NodeId::new(edge).ok()
+        }
+        _ => None,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -211,6 +231,18 @@ mod tests {
         assert_eq!(all_rollout_reports(&s).key(), "skillmem/arm2/edge/*/record");
         assert_eq!(model_latest(&s).key(), "skillmem/arm2/model/latest");
         assert_eq!(alive_edge(&s, &e).key(), "skillmem/arm2/alive/edge/edge-1");
-        assert_eq!(node_of_liveliness(alive_edge(&s, &e).key()), Some(e));
+        assert_eq!(
+            node_of_liveliness(alive_edge(&s, &e).key()),
+            Some(e.clone())
+        );
+        assert_eq!(edge_of_report(rollout_report(&s, &e).key()), Some(e));
+        for other in [
+            "skillmem/arm2/edge/edge-1/cmd",
+            "skillmem/arm2/edge/edge-1/record/x",
+            "skillmem/arm2/model",
+            "other/arm2/edge/edge-1/record",
+        ] {
+            assert_eq!(edge_of_report(other), None, "{other}");
+        }
     }
 }

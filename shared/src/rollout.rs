@@ -15,8 +15,45 @@
 //! The ILC uses `q_ref − q` as its error and `u_ffwd` as the signal it improves.
 
 use serde::{Deserialize, Serialize};
+use thiserror::Error;
 
 use crate::signal::Signal;
+
+/// Why a rollout record cannot be learned from.
+#[derive(Debug, Error, PartialEq)]
+pub enum RecordError {
+    /// A signal's shape is not that of the others (or not `dof` channels).
+    #[error("{signal} is {channels} × {len}, expected {want_channels} × {want_len}")]
+    Shape {
+        /// The signal's name.
+        signal: &'static str,
+        /// Its channels.
+        channels: usize,
+        /// Its samples.
+        len: usize,
+        /// Channels expected.
+        want_channels: usize,
+        /// Samples expected (those of `q_ref`).
+        want_len: usize,
+    },
+    /// A sample is NaN or infinite.
+    #[error("{signal} holds a value that is not finite")]
+    NotFinite {
+        /// The signal's name.
+        signal: &'static str,
+    },
+}
+
+impl RecordError {
+    /// A short reason for counters (`shape`, `not_finite`).
+    #[must_use]
+    pub fn reason(&self) -> &'static str {
+        match self {
+            Self::Shape { .. } => "shape",
+            Self::NotFinite { .. } => "not_finite",
+        }
+    }
+}
 
 /// Counters of one rollout's execution.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -54,6 +91,39 @@ pub struct RolloutRecord {
 }
 
 impl RolloutRecord {
+    /// Checks what every learner-side use of a record assumes: `q_ref`, `q`,
+    /// `u_ffwd` and `u_fb` are `dof` channels of one length ≥ 1, the
+    /// pressures (if any) of that length, every sample finite. A record from
+    /// the network is checked before it reaches the ILC.
+    pub fn check(&self, dof: usize) -> Result<(), RecordError> {
+        let want_len = self.q_ref.len().max(1);
+        let mut signals = vec![
+            ("q_ref", &self.q_ref, Some(dof)),
+            ("q", &self.q, Some(dof)),
+            ("u_ffwd", &self.u_ffwd, Some(dof)),
+            ("u_fb", &self.u_fb, Some(dof)),
+        ];
+        if let Some(p) = &self.pressure {
+            signals.push(("pressure", p, None));
+        }
+        for (signal, s, channels) in signals {
+            let want_channels = channels.unwrap_or(s.channels());
+            if s.channels() != want_channels || s.len() != want_len {
+                return Err(RecordError::Shape {
+                    signal,
+                    channels: s.channels(),
+                    len: s.len(),
+                    want_channels,
+                    want_len,
+                });
+            }
+            if s.as_slice().iter().any(|x| !x.is_finite()) {
+                return Err(RecordError::NotFinite { signal });
+            }
+        }
+        Ok(())
+    }
+
     /// Joint-space tracking MSE: mean over joints and samples of `(q̃ − q)²`.
     #[must_use]
     pub fn mse(&self) -> f64 {
@@ -68,5 +138,51 @@ impl RolloutRecord {
             *a -= b;
         }
         e
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(dof: usize, n: usize) -> RolloutRecord {
+        let s = || Signal::zeros(dof, n, 0.02);
+        RolloutRecord {
+            q_ref: s(),
+            q: s(),
+            u_ffwd: s(),
+            u_fb: s(),
+            pressure: None,
+            stats: RolloutStats::default(),
+        }
+    }
+
+    #[test]
+    fn a_consistent_record_passes_and_every_inconsistency_is_named() {
+        assert_eq!(record(2, 50).check(2), Ok(()));
+        let mut with_pressure = record(2, 50);
+        with_pressure.pressure = Some(Signal::zeros(4, 50, 0.02));
+        assert_eq!(with_pressure.check(2), Ok(()));
+
+        let shape = |r: RolloutRecord, dof| match r.check(dof) {
+            Err(RecordError::Shape { signal, .. }) => signal,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(shape(record(2, 50), 3), "q_ref");
+        assert_eq!(shape(record(2, 0), 2), "q_ref");
+        let mut r = record(2, 50);
+        r.q = Signal::zeros(2, 49, 0.02);
+        assert_eq!(shape(r, 2), "q");
+        let mut r = record(2, 50);
+        r.u_fb = Signal::zeros(1, 50, 0.02);
+        assert_eq!(shape(r, 2), "u_fb");
+        let mut r = record(2, 50);
+        r.pressure = Some(Signal::zeros(4, 10, 0.02));
+        assert_eq!(shape(r, 2), "pressure");
+
+        let mut r = record(2, 50);
+        r.u_ffwd.set(1, 7, f64::NAN);
+        assert_eq!(r.check(2), Err(RecordError::NotFinite { signal: "u_ffwd" }));
+        assert_eq!(r.check(2).unwrap_err().reason(), "not_finite");
     }
 }

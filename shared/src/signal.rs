@@ -10,14 +10,60 @@
 //! the field or function that holds a `Signal` says which.
 
 use serde::{Deserialize, Serialize};
+use thiserror::Error;
 
 /// A `channels × len` signal sampled every `period_s` seconds, channel-major.
+///
+/// Invariant: `channels × len` samples are stored. Decoding checks it, so a
+/// record from the network cannot make [`Signal::channel`] panic.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "SignalParts")]
 pub struct Signal {
     channels: usize,
     len: usize,
     period_s: f64,
     data: Vec<f64>,
+}
+
+/// A decoded signal whose sample count is not `channels × len`.
+#[derive(Debug, Error, PartialEq, Eq)]
+#[error("signal of {channels} channels × {len} samples holds {got} values")]
+pub struct SignalShapeError {
+    /// Channels claimed.
+    pub channels: usize,
+    /// Samples per channel claimed.
+    pub len: usize,
+    /// Values present.
+    pub got: usize,
+}
+
+/// A signal as decoded, before its shape is checked.
+#[derive(Deserialize)]
+struct SignalParts {
+    channels: usize,
+    len: usize,
+    period_s: f64,
+    data: Vec<f64>,
+}
+
+impl TryFrom<SignalParts> for Signal {
+    type Error = SignalShapeError;
+
+    fn try_from(p: SignalParts) -> Result<Self, SignalShapeError> {
+        if p.channels.checked_mul(p.len) != Some(p.data.len()) {
+            return Err(SignalShapeError {
+                channels: p.channels,
+                len: p.len,
+                got: p.data.len(),
+            });
+        }
+        Ok(Self {
+            channels: p.channels,
+            len: p.len,
+            period_s: p.period_s,
+            data: p.data,
+        })
+    }
 }
 
 impl Signal {
@@ -151,6 +197,27 @@ impl Signal {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn decoding_refuses_a_sample_count_that_is_not_channels_times_len() {
+        let good = Signal::from_channels(&[vec![1.0, 2.0], vec![3.0, 4.0]], 0.02).expect("shape");
+        let json = serde_json::to_string(&good).expect("json");
+        assert_eq!(
+            serde_json::from_str::<Signal>(&json).expect("decodes"),
+            good
+        );
+        for (channels, len, n) in [(2usize, 1000usize, 0usize), (2, 2, 3), (usize::MAX, 2, 2)] {
+            let forged = format!(
+                r#"{{"channels":{channels},"len":{len},"period_s":0.02,"data":{:?}}}"#,
+                vec![0.0; n]
+            );
+            let err = serde_json::from_str::<Signal>(&forged).expect_err("refused");
+            assert!(
+                err.to_string().contains(&format!("holds {n} values")),
+                "{err}"
+            );
+        }
+    }
 
     #[test]
     fn channel_major_layout_and_mse() {

@@ -103,11 +103,18 @@ fn options() -> impl Options {
 
 /// Encodes `message` in its envelope.
 pub fn encode<M: Message>(message: &M) -> Result<Vec<u8>, WireError> {
+    encode_as::<M, M>(message)
+}
+
+/// Encodes any serde `payload` in `M`'s envelope, unchecked: for forging
+/// the messages a decoder must refuse (a θ whose length is not
+/// DOF × (K + 2) in a command's layout; the tests and `bench rt --flood`).
+pub fn encode_as<M: Message, P: Serialize>(payload: &P) -> Result<Vec<u8>, WireError> {
     let mut out = Vec::with_capacity(HEADER + 64);
     out.extend_from_slice(&MAGIC);
     out.push(WIRE_VERSION);
     out.push(M::KIND);
-    options().serialize_into(&mut out, message)?;
+    options().serialize_into(&mut out, payload)?;
     Ok(out)
 }
 

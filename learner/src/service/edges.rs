@@ -6,7 +6,7 @@
 //! subscriber (`edge/*/record`) and are routed by [`RolloutId`] to the thread
 //! that waits for them. Live edges come from liveliness tokens.
 
-use std::collections::{BTreeSet, HashMap, VecDeque};
+use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc;
 use std::sync::{Arc, Condvar, Mutex, MutexGuard, PoisonError};
@@ -71,14 +71,60 @@ impl RemoteError {
     }
 }
 
+/// A rollout sent and not reported yet: the edge it went to, θ's DOF (the
+/// record's channels) and its waiter.
+struct Waiting {
+    edge: NodeId,
+    dof: usize,
+    tx: mpsc::Sender<RolloutReport>,
+}
+
 #[derive(Default)]
 struct Shared {
-    /// Rollouts sent and not reported, with the edge they went to.
-    waiting: Mutex<HashMap<RolloutId, (NodeId, mpsc::Sender<RolloutReport>)>>,
+    waiting: Mutex<HashMap<RolloutId, Waiting>>,
     live: Mutex<BTreeSet<NodeId>>,
     changed: Condvar,
     rollouts: Mutex<HashMap<NodeId, u64>>,
     joined: Mutex<Vec<NodeId>>,
+    /// Reports refused, by reason ([`LearnerStatus::rejected`]).
+    ///
+    /// [`LearnerStatus::rejected`]: skillmem_shared::msg::LearnerStatus::rejected
+    rejected: Mutex<BTreeMap<&'static str, u64>>,
+}
+
+impl Shared {
+    fn reject(&self, reason: &'static str) {
+        *lock(&self.rejected).entry(reason).or_insert(0) += 1;
+    }
+
+    /// Routes `report`, put on `key`, to the rollout that waits for it —
+    /// if it comes from the edge that rollout was sent to and its record is
+    /// one the ILC can use. A refused report leaves the rollout waiting
+    /// (the edge's own report may still come; the time-out bounds it).
+    fn on_report(&self, key: &str, report: RolloutReport) {
+        let mut waiting = lock(&self.waiting);
+        let Some(w) = waiting.get(&report.id) else {
+            drop(waiting);
+            tracing::debug!(key, seq = report.id.seq, "report of no rollout waiting");
+            return self.reject("unsolicited");
+        };
+        if keys::edge_of_report(key).as_ref() != Some(&w.edge) || report.edge != w.edge {
+            let edge = w.edge.clone();
+            drop(waiting);
+            tracing::warn!(key, claims = %report.edge, "report for a rollout sent to {edge} refused");
+            return self.reject("impostor");
+        }
+        if let RolloutOutcome::Done(record) = &report.outcome {
+            if let Err(e) = record.check(w.dof) {
+                drop(waiting);
+                tracing::warn!(key, "rollout record refused: {e}");
+                return self.reject(e.reason());
+            }
+        }
+        if let Some(w) = waiting.remove(&report.id) {
+            let _ = w.tx.send(report);
+        }
+    }
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -107,13 +153,12 @@ impl EdgeLink {
         let shared = Arc::new(Shared::default());
         let reports = {
             let shared = shared.clone();
-            node.subscribe(&keys::all_rollout_reports(&skill), move |m| match m {
-                Ok(report) => {
-                    if let Some((_, tx)) = lock(&shared.waiting).remove(&report.id) {
-                        let _ = tx.send(report);
-                    }
+            node.subscribe_keyed(&keys::all_rollout_reports(&skill), move |key, m| match m {
+                Ok(report) => shared.on_report(key, report),
+                Err(e) => {
+                    tracing::warn!(key, "undecodable rollout report: {e}");
+                    shared.reject("undecodable");
                 }
-                Err(e) => tracing::warn!("undecodable rollout report: {e}"),
             })?
         };
         let alive = {
@@ -130,7 +175,7 @@ impl EdgeLink {
                     // Its rollouts in flight will never report: dropping
                     // their senders wakes their waiters with EdgeLost now,
                     // not at the time-out.
-                    lock(&shared.waiting).retain(|_, (e, _)| *e != edge);
+                    lock(&shared.waiting).retain(|_, w| w.edge != edge);
                 }
                 shared.changed.notify_all();
             })?
@@ -173,6 +218,15 @@ impl EdgeLink {
             !joined.is_empty()
         });
         joined
+    }
+
+    /// Reports refused so far, by reason.
+    #[must_use]
+    pub fn rejected(&self) -> BTreeMap<String, u64> {
+        lock(&self.shared.rejected)
+            .iter()
+            .map(|(k, v)| ((*k).to_string(), *v))
+            .collect()
     }
 
     /// Rollouts each edge has reported.
@@ -240,7 +294,14 @@ impl EdgeLink {
             seq: self.seq.fetch_add(1, Ordering::Relaxed),
         };
         let (tx, rx) = mpsc::channel();
-        lock(&self.shared.waiting).insert(id, (edge.clone(), tx));
+        lock(&self.shared.waiting).insert(
+            id,
+            Waiting {
+                edge: edge.clone(),
+                dof: theta.dof(),
+                tx,
+            },
+        );
         // After the insert: an edge lost from here on has its entry removed
         // by the liveliness callback; one lost before is caught here.
         if !lock(&self.shared.live).contains(edge) {

@@ -125,6 +125,7 @@ impl LearnerService {
                         .upgrade()
                         .map(|l| l.live().iter().map(ToString::to_string).collect())
                         .unwrap_or_default(),
+                    rejected: link2.upgrade().map(|l| l.rejected()).unwrap_or_default(),
                 };
                 wire::to_json(&status).unwrap_or_default()
             })?);

@@ -25,6 +25,10 @@ pub fn wait_status(
         })
         .expect("subscribe");
     let deadline = Instant::now() + Duration::from_secs(20);
+    // A query before the edge's queryable is known returns nothing (a node
+    // just opened), and an idle edge pushes no change.
+    node.wait_queryable_key(&key, Duration::from_secs(10))
+        .expect("matching");
     let current = node.query_raw(&key, Duration::from_secs(2)).expect("query");
     let mut seen = current.into_iter();
     loop {

@@ -8,7 +8,13 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// DMP parameters of all DOF, DOF-major.
+///
+/// Invariant: `values.len() == dof × per_dof`. Decoding checks it (a
+/// message from the network with a short `values` is an error, not a θ
+/// whose [`Theta::of_dof`] panics); finiteness is the receiver's check, so
+/// that it can count and report it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "ThetaParts")]
 pub struct Theta {
     dof: usize,
     per_dof: usize,
@@ -19,7 +25,7 @@ pub struct Theta {
 #[derive(Debug, Error, PartialEq)]
 pub enum ThetaError {
     /// The vector length is not `dof × per_dof`.
-    #[error("θ has {got} values, expected {dof} DOF × {per_dof} = {}", dof * per_dof)]
+    #[error("θ has {got} values, expected {dof} DOF × {per_dof} = {}", .dof.saturating_mul(*.per_dof))]
     Length {
         /// Values given.
         got: usize,
@@ -38,6 +44,33 @@ pub enum ThetaError {
     },
 }
 
+/// Theta as decoded, before its length is checked.
+#[derive(Deserialize)]
+struct ThetaParts {
+    dof: usize,
+    per_dof: usize,
+    values: Vec<f64>,
+}
+
+impl TryFrom<ThetaParts> for Theta {
+    type Error = ThetaError;
+
+    fn try_from(p: ThetaParts) -> Result<Self, ThetaError> {
+        if p.dof.checked_mul(p.per_dof) != Some(p.values.len()) {
+            return Err(ThetaError::Length {
+                got: p.values.len(),
+                dof: p.dof,
+                per_dof: p.per_dof,
+            });
+        }
+        Ok(Self {
+            dof: p.dof,
+            per_dof: p.per_dof,
+            values: p.values,
+        })
+    }
+}
+
 impl Theta {
     /// All-zero θ: decodes to a zero feed-forward signal.
     #[must_use]
@@ -51,7 +84,7 @@ impl Theta {
 
     /// θ from its flat DOF-major values; checks the length and finiteness.
     pub fn from_values(dof: usize, per_dof: usize, values: Vec<f64>) -> Result<Self, ThetaError> {
-        if values.len() != dof * per_dof {
+        if dof.checked_mul(per_dof) != Some(values.len()) {
             return Err(ThetaError::Length {
                 got: values.len(),
                 dof,
@@ -121,5 +154,37 @@ mod tests {
             Theta::from_values(2, 22, v),
             Err(ThetaError::NotFinite { index: 7, .. })
         ));
+    }
+
+    /// The layout of `Theta` with nothing checked, to forge bad ones.
+    #[derive(Serialize)]
+    struct Forged {
+        dof: usize,
+        per_dof: usize,
+        values: Vec<f64>,
+    }
+
+    #[test]
+    fn decoding_refuses_a_length_that_is_not_dof_times_per_dof() {
+        let json = |f: &Forged| serde_json::to_vec(f).expect("json");
+        let good = Forged {
+            dof: 2,
+            per_dof: 3,
+            values: vec![1.0; 6],
+        };
+        let t: Theta = serde_json::from_slice(&json(&good)).expect("a consistent θ decodes");
+        assert_eq!(t.of_dof(1), &[1.0; 3]);
+        for (dof, per_dof, n) in [(2, 22, 0), (2, 22, 43), (1, 3, 4), (usize::MAX, 2, 2)] {
+            let bad = Forged {
+                dof,
+                per_dof,
+                values: vec![0.0; n],
+            };
+            let err = serde_json::from_slice::<Theta>(&json(&bad)).expect_err("refused");
+            assert!(
+                err.to_string().contains(&format!("θ has {n} values")),
+                "{err}"
+            );
+        }
     }
 }

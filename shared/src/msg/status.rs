@@ -1,5 +1,7 @@
 //! Status replies, sent as JSON so that any zenoh client can read them.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
 use super::LoopTiming;
@@ -40,7 +42,7 @@ pub struct EdgeStatus {
     /// its seed's), `learner_not_alive`, `session`, `stale` (models),
     /// `refused` (a command the robot cannot run).
     #[serde(default)]
-    pub rejected: std::collections::BTreeMap<String, u64>,
+    pub rejected: BTreeMap<String, u64>,
     /// Records of finished rollouts held while nobody subscribes to them
     /// (the learner or the router away); sent when a subscriber is back.
     #[serde(default)]
@@ -66,4 +68,11 @@ pub struct LearnerStatus {
     /// Its session (on every model it publishes; new at each start).
     #[serde(default)]
     pub session: u64,
+    /// Rollout reports refused, by reason: `undecodable`, `impostor` (put
+    /// on another edge's key, or naming another edge than the one
+    /// commanded), `shape` and `not_finite` (a record the ILC cannot use),
+    /// `unsolicited` (no rollout of this learner waits for it: late, of an
+    /// earlier session, or invented).
+    #[serde(default)]
+    pub rejected: BTreeMap<String, u64>,
 }

@@ -52,9 +52,15 @@ impl Node {
         query: &Query<Req, Rep>,
         timeout: Duration,
     ) -> Result<bool, TransportError> {
+        self.wait_queryable_key(query.key(), timeout)
+    }
+
+    /// Waits until a queryable on `key` is known (a JSON status key), at
+    /// most `timeout`.
+    pub fn wait_queryable_key(&self, key: &str, timeout: Duration) -> Result<bool, TransportError> {
         let querier = self
             .session()
-            .declare_querier(query.key().to_string())
+            .declare_querier(key.to_string())
             .wait()
             .map_err(z)?;
         listen_then_wait(

@@ -187,10 +187,25 @@ impl Node {
         M: Message + 'static,
         F: Fn(Result<M, WireError>) + Send + Sync + 'static,
     {
+        self.subscribe_keyed(topic, move |_, m| f(m))
+    }
+
+    /// As [`Node::subscribe`], with the key each message was put on (for a
+    /// wildcard topic: whose message it claims to be).
+    pub fn subscribe_keyed<M, F>(&self, topic: &Topic<M>, f: F) -> Result<Handle, TransportError>
+    where
+        M: Message + 'static,
+        F: Fn(&str, Result<M, WireError>) + Send + Sync + 'static,
+    {
         let sub = self
             .session
             .declare_subscriber(topic.key().to_string())
-            .callback(move |sample| f(wire::decode::<M>(&sample.payload().to_bytes())))
+            .callback(move |sample| {
+                f(
+                    sample.key_expr().as_str(),
+                    wire::decode::<M>(&sample.payload().to_bytes()),
+                );
+            })
             .wait()
             .map_err(z)?;
         Ok(Handle::new(sub))
