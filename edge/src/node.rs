@@ -124,6 +124,8 @@ pub fn run_robot<R: Robot>(
         skill: skill.to_string(),
         plant,
         model_version: 0,
+        model_learner: None,
+        model_session: 0,
         rollouts: 0,
         state: "idle".into(),
         scheduling: format!("{pacing:?}: {scheduling}").to_lowercase(),
@@ -287,6 +289,7 @@ pub fn run_robot<R: Robot>(
                     .map(|(k, v)| ((*k).to_string(), *v))
                     .collect(),
                 last_fault: c.last_fault.clone(),
+                model_learner: c.model.as_ref().map(|m| m.learner.clone()),
                 sensor_packets: c
                     .plant_counters
                     .as_ref()
@@ -307,6 +310,7 @@ pub fn run_robot<R: Robot>(
                 s.records_held = u.records_held;
                 s.records_dropped = u.records_dropped;
                 s.last_fault = u.last_fault;
+                s.model_learner = u.model_learner;
                 if let Some(p) = u.sensor_packets {
                     s.sensor_packets = p;
                 }
@@ -331,6 +335,7 @@ pub fn run_robot<R: Robot>(
 /// What the status takes from the comms state besides the headline.
 struct StatusUpdate {
     timing: skillmem_shared::msg::LoopTiming,
+    model_learner: Option<String>,
     records_held: u64,
     records_dropped: u64,
     rejected: BTreeMap<String, u64>,
@@ -374,6 +379,7 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Headline {
     model_version: u64,
+    model_session: u64,
     rejected: u64,
     held: usize,
     rollouts: u64,
@@ -386,6 +392,7 @@ struct Headline {
 impl Headline {
     fn write_to(self, s: &mut EdgeStatus) {
         s.model_version = self.model_version;
+        s.model_session = self.model_session;
         s.rollouts = self.rollouts;
         s.faults = self.faults;
         s.malformed_packets = self.malformed;
@@ -437,6 +444,7 @@ impl<R: Robot> Comms<R> {
     fn headline(&self, counters: &Counters) -> Headline {
         Headline {
             model_version: self.model.as_ref().map_or(0, |m| m.version),
+            model_session: self.model.as_ref().map_or(0, |m| m.session),
             rejected: self.rejected.values().sum(),
             held: self.undelivered.len(),
             rollouts: Counters::get(&counters.rollouts),

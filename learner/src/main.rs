@@ -34,6 +34,7 @@ use skillmem_learner::service::edges::{EdgeLink, EdgePool, PooledRunner};
 use skillmem_learner::service::learner::LearnerService;
 use skillmem_learner::service::session::train_session;
 use skillmem_learner::service::spawn::{EdgeProcesses, EdgeProgram};
+use skillmem_learner::skill::SkillSpec;
 use skillmem_learner::skills::{self, SkillDef};
 use skillmem_robots::kind::{PlantKind, PlantSettings};
 use skillmem_shared::msg::NodeId;
@@ -80,7 +81,9 @@ enum Command {
         record: Option<PathBuf>,
     },
     /// The learner service without a session: the skill memory, model
-    /// versions to edges, the predict and status queryables. Stops on Ctrl-C.
+    /// versions to edges, the predict and status queryables. With
+    /// `--memory DIR`, the memory DIR holds, with the settings it was made
+    /// with. Stops on Ctrl-C.
     Serve(ServiceArgs),
     /// The learner service with a training session over the live edges:
     /// each idle edge learns its own random task; one shared memory.
@@ -457,8 +460,23 @@ fn service_settings(args: &ServiceArgs) -> anyhow::Result<Settings> {
     }
 }
 
-fn start_service(settings: &Settings, seed: u64) -> anyhow::Result<LearnerService> {
-    let spec = (settings.skill.spec)(seed);
+/// The skill's spec for `serve`: a memory directory keeps the settings it
+/// was made with (`meta.json`: hidden units, ridge, forgetting, weight
+/// seed — e.g. `train --seed 5`'s), and `serve` serves it with those; a
+/// new memory gets the skill's defaults (seed 1).
+fn serve_spec(settings: &Settings) -> anyhow::Result<SkillSpec> {
+    let mut spec = (settings.skill.spec)(1);
+    if let Some(dir) = &settings.memory {
+        if let Some(meta) = skillmem_learner::store::read_meta(dir)
+            .with_context(|| format!("memory directory {}", dir.display()))?
+        {
+            spec.memory = meta.memory;
+        }
+    }
+    Ok(spec)
+}
+
+fn start_service(settings: &Settings, spec: SkillSpec) -> anyhow::Result<LearnerService> {
     let skill = match &settings.memory {
         Some(dir) => {
             let (skill, r) = skillmem_learner::skill::Skill::open(spec, dir)
@@ -665,7 +683,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
         Command::Serve(args) => {
             let shutdown = shutdown_flag()?;
             let settings = service_settings(&args)?;
-            let service = start_service(&settings, 1)?;
+            let service = start_service(&settings, serve_spec(&settings)?)?;
             eprintln!(
                 "learner {} serving skill {}; Ctrl-C stops",
                 settings.id, settings.skill.name
@@ -697,7 +715,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                 Some(s) => (s.samples, s.seed, s.min_edges, s.wait_s),
                 None => (samples, seed, min_edges, wait_s),
             };
-            let service = start_service(&settings, seed)?;
+            let service = start_service(&settings, (settings.skill.spec)(seed))?;
             let live = service
                 .link()
                 .wait_for_edges(min_edges, Duration::from_secs(wait_s));

@@ -84,3 +84,31 @@ impl Drop for EdgeChild {
         let _ = self.0.wait();
     }
 }
+
+/// A child process killed (SIGKILL) when dropped, however the test ends.
+#[allow(dead_code)]
+pub struct KillOnDrop(std::process::Child);
+
+#[allow(dead_code)]
+impl KillOnDrop {
+    /// Spawns `c`, stdin closed.
+    pub fn spawn(mut c: std::process::Command) -> Self {
+        Self(
+            c.stdin(std::process::Stdio::null())
+                .spawn()
+                .expect("process starts"),
+        )
+    }
+
+    /// SIGKILL now, and reap.
+    pub fn kill(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+impl Drop for KillOnDrop {
+    fn drop(&mut self) {
+        self.kill();
+    }
+}

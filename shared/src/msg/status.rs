@@ -17,6 +17,12 @@ pub struct EdgeStatus {
     pub plant: String,
     /// Version of the local model copy.
     pub model_version: u64,
+    /// The learner whose session the edge follows (`None`: no model yet).
+    #[serde(default)]
+    pub model_learner: Option<String>,
+    /// That learner's session (its [`LearnerStatus::session`]; 0: no model yet).
+    #[serde(default)]
+    pub model_session: u64,
     /// Rollouts executed.
     pub rollouts: u64,
     /// `idle`, `busy`, or `safe` (after a plant fault, until the next rollout).
