@@ -239,8 +239,33 @@ mod tests {
             let mut bad = good.clone();
             let i = flip % bad.len();
             bad[i] ^= 1 << bit;
-            let _ = decode::<RolloutCommand>(&bad);
+            // What decodes is usable as the edge uses it: every DOF of θ.
+            // (A flip of θ's `dof` decoded, and panicked here, before
+            // `Theta` checked its length on decoding.)
+            if let Ok(cmd) = decode::<RolloutCommand>(&bad) {
+                for j in 0..cmd.theta.dof().min(64) {
+                    prop_assert_eq!(cmd.theta.of_dof(j).len(), cmd.theta.per_dof());
+                }
+            }
         }
+    }
+
+    #[test]
+    fn a_theta_of_the_wrong_length_does_not_decode() {
+        #[derive(Serialize)]
+        struct Loose {
+            dof: usize,
+            per_dof: usize,
+            values: Vec<f64>,
+        }
+        let bytes = encode_as::<Theta, _>(&Loose {
+            dof: 2,
+            per_dof: 22,
+            values: vec![0.0],
+        })
+        .expect("encodes");
+        let err = decode::<Theta>(&bytes).expect_err("refused");
+        assert!(err.to_string().contains("θ has 1 values"), "{err}");
     }
 
     #[test]
