@@ -100,34 +100,39 @@ fn run(mut c: Command) -> String {
     }
 }
 
+/// The arm2 edge `edge-1` (max pacing) on `port + 1`, connected to the learner's `port`.
+fn edge(port: u16) -> EdgeProcesses {
+    let program = EdgeProgram {
+        path: exe(),
+        subcommand: vec!["edge-worker".into()],
+    };
+    EdgeProcesses::spawn(&program, "edge-", 1, port + 1, port, "max").expect("edge")
+}
+
+/// A zenoh node on `port + 5` connected to the edge — opened once the edge
+/// listens: a peer does not retry its `connect` endpoints.
+fn monitor(port: u16) -> Node {
+    Node::open(&ZenohConfig::loopback(port + 5, &[port + 1])).expect("zenoh")
+}
+
+/// `edge-1`'s status once `ready` holds of it (bounded).
+fn edge_at(monitor: &Node, what: &str, ready: &dyn Fn(&EdgeStatus) -> bool) -> EdgeStatus {
+    let edge = NodeId::new("edge-1").expect("valid");
+    common::wait_status(monitor, "arm2", &edge, ready)
+        .unwrap_or_else(|| panic!("the edge did not report {what}"))
+}
+
 #[test]
 fn a_learner_killed_mid_session_resumes_on_its_memory_and_loses_nothing() {
     let port = 17_630;
-    let _edge = EdgeProcesses::spawn(
-        &EdgeProgram {
-            path: exe(),
-            subcommand: vec!["edge-worker".into()],
-        },
-        "edge-",
-        1,
-        port + 1,
-        port,
-        "max",
-    )
-    .expect("edge");
+    let _edge = edge(port);
     let (reference, crashed) = (temp("reference"), temp("crashed"));
 
     // The session uninterrupted.
     run(train(port, &reference));
-    // A monitor of the edge's status (the edge follows each learner's
-    // session), opened once the edge listens: a peer does not retry its
-    // `connect` endpoints.
-    let monitor = Node::open(&ZenohConfig::loopback(port + 5, &[port + 1])).expect("zenoh");
-    let edge = NodeId::new("edge-1").expect("valid");
-    let edge_at = |what: &str, ready: &dyn Fn(&EdgeStatus) -> bool| {
-        common::wait_status(&monitor, "arm2", &edge, ready)
-            .unwrap_or_else(|| panic!("the edge did not report {what}"))
-    };
+    // The edge's status: it follows each learner's session.
+    let monitor = monitor(port);
+    let edge_at = |what: &str, ready: &dyn Fn(&EdgeStatus) -> bool| edge_at(&monitor, what, ready);
     let first = edge_at("the reference's last version", &|s| s.model_version == 8);
 
     // The same session, killed (SIGKILL) right after its second version.
@@ -192,28 +197,13 @@ fn a_learner_killed_mid_session_resumes_on_its_memory_and_loses_nothing() {
 #[test]
 fn a_serving_learner_killed_and_restarted_serves_the_same_memory_as_a_new_session() {
     let port = 17_640;
-    let _edge = EdgeProcesses::spawn(
-        &EdgeProgram {
-            path: exe(),
-            subcommand: vec!["edge-worker".into()],
-        },
-        "edge-",
-        1,
-        port + 1,
-        port,
-        "max",
-    )
-    .expect("edge");
+    let _edge = edge(port);
     let memory = temp("served");
     run(train(port, &memory));
 
-    let monitor = Node::open(&ZenohConfig::loopback(port + 5, &[port + 1])).expect("zenoh");
-    let edge = NodeId::new("edge-1").expect("valid");
+    let monitor = monitor(port);
     let skill = NodeId::new("arm2").expect("valid");
-    let edge_at = |what: &str, ready: &dyn Fn(&EdgeStatus) -> bool| {
-        common::wait_status(&monitor, "arm2", &edge, ready)
-            .unwrap_or_else(|| panic!("the edge did not report {what}"))
-    };
+    let edge_at = |what: &str, ready: &dyn Fn(&EdgeStatus) -> bool| edge_at(&monitor, what, ready);
     let trained = edge_at("the session's last version", &|s| s.model_version == 8);
     let serve = || {
         let mut c = learner("serve", port, &memory);
