@@ -13,6 +13,7 @@
 //! | `predict` (query) | τ NaN; τ of the wrong dimension |
 //! | `alive/learner/intruder` | a liveliness token |
 //!
+//! [`HostilePeer::announce_ghost_edge`] declares an edge that never listens.
 //! [`HostilePeer::expected_edge_rejections`] is what one volley makes the
 //! edge count, by reason. [`HostilePeer::mimic`] answers every command the
 //! learner sends the edge with forged reports before the edge can: one
@@ -295,6 +296,14 @@ impl HostilePeer {
             outcome: RolloutOutcome::Done(record),
             timing: LoopTiming::default(),
         }
+    }
+
+    /// Declares a liveliness token for an edge that does not exist
+    /// ([`GHOST`]): to the learner it is an edge, which never listens.
+    pub fn announce_ghost_edge(&self) -> anyhow::Result<Handle> {
+        Ok(self
+            .node
+            .token(&keys::alive_edge(&self.skill, &NodeId::new(GHOST)?))?)
     }
 
     /// Answers every command on the edge's key with four forged reports

@@ -158,6 +158,19 @@ fn a_hostile_peer_changes_nothing_the_edge_does() {
         bits(&want.beta),
         "the memory the flood left"
     );
+    // An edge that is only a liveliness token costs the session nothing but
+    // its wait for a subscriber: its task goes to the real edge.
+    let _ghost = peer.announce_ghost_edge().expect("token");
+    let live = service.link().wait_for_edges(2, WAIT);
+    assert_eq!(live.len(), 2, "{live:?}");
+    let result = train(&service, tasks(4, 2), &live, &|_, _| {}, None).expect("session");
+    assert_eq!(result.reports.len(), 2);
+    assert!(
+        result.reports.iter().all(|(e, _)| *e == edge),
+        "only the real edge learns"
+    );
+    wait(&|s| s.model_version == 6);
+
     // Status replies carry each node's own key: one reply per node.
     let all = service
         .link()
@@ -168,4 +181,5 @@ fn a_hostile_peer_changes_nothing_the_edge_does() {
         )
         .expect("query");
     assert_eq!(all.len(), 2, "the learner's and the edge's");
+    drop(peer);
 }

@@ -56,13 +56,20 @@ pub enum RemoteError {
 }
 
 impl RemoteError {
-    /// True if `e` (a runner's error) is an [`RemoteError::EdgeLost`]: its
-    /// task belongs on another edge.
+    /// True if `e` (a runner's error) says the edge is gone or does not
+    /// answer — [`RemoteError::EdgeLost`], [`RemoteError::Timeout`],
+    /// [`RemoteError::NotListening`]: its task belongs on another edge. (A
+    /// liveliness token is all it takes to look like an edge; one that
+    /// never listens or answers must cost a task's time-out, not the
+    /// session.)
     #[must_use]
-    pub fn is_edge_lost(e: &(dyn std::error::Error + 'static)) -> bool {
+    pub fn is_edge_unavailable(e: &(dyn std::error::Error + 'static)) -> bool {
         let mut cur: Option<&(dyn std::error::Error + 'static)> = Some(e);
         while let Some(err) = cur {
-            if matches!(err.downcast_ref::<Self>(), Some(Self::EdgeLost(_))) {
+            if matches!(
+                err.downcast_ref::<Self>(),
+                Some(Self::EdgeLost(_) | Self::Timeout { .. } | Self::NotListening(_))
+            ) {
                 return true;
             }
             cur = err.source();

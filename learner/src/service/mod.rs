@@ -9,9 +9,11 @@
 //!   `model/latest`, `predict` and JSON `status` queryables;
 //! * [`session`] — a training session: each live edge gets its own training
 //!   task and iterates ILC with the learner; consolidations are serialised;
+//! * [`work_queue`] — a session's tasks, taken, finished or given back;
 //! * [`spawn`] — simulated edge processes for demos, experiments and tests.
 
 pub mod edges;
 pub mod learner;
 pub mod session;
 pub mod spawn;
+pub mod work_queue;

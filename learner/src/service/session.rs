@@ -8,8 +8,11 @@
 //! new model version to every edge. A task started while another is being
 //! learnt begins from the model version current at its start. An edge lost
 //! mid-task (its liveliness token gone: the rollout in flight fails at once
-//! with `EdgeLost`) gives its task back to the queue, for another edge; the
-//! session fails only if every edge is lost.
+//! with `EdgeLost`), or one that never listens or answers (`NotListening`
+//! after 10 s, `Timeout` after the rollout time-out: a liveliness token is
+//! all it takes to look like an edge), gives its task back to the queue
+//! ([`super::work_queue`]), for another edge; the session fails only if
+//! every edge is lost.
 
 use std::collections::VecDeque;
 use std::sync::{Mutex, PoisonError};
@@ -22,6 +25,7 @@ use skillmem_shared::task::Task;
 
 use super::edges::{EdgeLink, RemoteError, RemoteRunner};
 use super::learner::LearnerService;
+use super::work_queue::WorkQueue;
 use crate::optimize::optimize;
 use crate::record::Recorder;
 use crate::runner::RolloutRunner;
@@ -116,17 +120,31 @@ fn run(
     recorder: Option<&Recorder>,
 ) -> anyhow::Result<SessionResult> {
     anyhow::ensure!(!edges.is_empty(), "no edge to train with");
-    let queue = Mutex::new(queue);
+    let queue = WorkQueue::new(queue);
     let result = Mutex::new(SessionResult::default());
     let (ilc, dmp) = {
         let s = lock(service.skill());
         (s.spec().ilc.clone(), s.spec().dmp.clone())
     };
-    // A skill whose delay comes from a probe measures it first, on the first edge.
+    // A skill whose delay comes from a probe measures it first, on the
+    // first edge that answers.
     if lock(service.skill()).needs_probe() {
-        let mut runner = remote(service.link(), &edges[0], &dmp, recorder);
-        let d = lock(service.skill()).probe_delay(runner.as_mut())?;
-        tracing::info!("delay probe on {}: {d:?}", edges[0]);
+        let mut probed = false;
+        for edge in edges {
+            let mut runner = remote(service.link(), edge, &dmp, recorder);
+            match lock(service.skill()).probe_delay(runner.as_mut()) {
+                Ok(d) => {
+                    tracing::info!("delay probe on {edge}: {d:?}");
+                    probed = true;
+                    break;
+                }
+                Err(e) if RemoteError::is_edge_unavailable(&e) => {
+                    tracing::warn!("delay probe on {edge} failed ({e}); trying the next edge");
+                }
+                Err(e) => return Err(e.into()),
+            }
+        }
+        anyhow::ensure!(probed, "delay probe: no edge of the session answered");
     }
     std::thread::scope(|scope| {
         let workers: Vec<_> = edges
@@ -137,21 +155,23 @@ fn run(
                     let mut runner = remote(service.link(), edge, dmp, recorder);
                     let mut maps = MapCache::new(dmp.clone());
                     loop {
-                        let Some((tag, task)) = lock(queue).pop_front() else {
+                        let Some(taken) = queue.take() else {
                             return Ok(());
                         };
+                        let (tag, task) = taken.task().clone();
                         let (theta0, prior) = lock(service.skill()).begin_task(&task)?;
                         let outcome =
                             match optimize(runner.as_mut(), &task, theta0, ilc, &mut maps, prior) {
                                 Ok(o) => o,
-                                // Its edge is gone: the task goes back to the
-                                // queue for another edge, this worker ends.
-                                Err(e) if RemoteError::is_edge_lost(&e) => {
+                                // Its edge is gone or silent: the task goes
+                                // back to the queue for another edge, this
+                                // worker ends.
+                                Err(e) if RemoteError::is_edge_unavailable(&e) => {
                                     tracing::warn!(
-                                        "edge {edge} lost during task {:?}: re-queued",
+                                        "edge {edge} lost during task {:?} ({e}): re-queued",
                                         task.0
                                     );
-                                    lock(queue).push_front((tag, task));
+                                    taken.give_back();
                                     return Ok(());
                                 }
                                 Err(e) => {
@@ -179,7 +199,7 @@ fn run(
             .collect();
         join_all(workers, "training")
     })?;
-    let left = lock(&queue).len();
+    let left = queue.left();
     anyhow::ensure!(
         left == 0,
         "{left} training tasks left: every edge of the session was lost"
