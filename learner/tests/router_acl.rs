@@ -17,6 +17,7 @@
 //!   what the victim edge did not do.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -27,7 +28,9 @@ use skillmem_robots::robot::shapes::ShapeFamily;
 use skillmem_shared::dmp::Theta;
 use skillmem_shared::keys;
 use skillmem_shared::model::ElmModel;
-use skillmem_shared::msg::{EdgeStatus, NodeId, RolloutCommand, RolloutId};
+use skillmem_shared::msg::{
+    EdgeStatus, LoopTiming, NodeId, RolloutCommand, RolloutId, RolloutOutcome, RolloutReport,
+};
 use skillmem_shared::task::Task;
 use skillmem_transport::{Node, Qos, ZenohConfig, ZenohMode};
 
@@ -75,11 +78,13 @@ fn router_config(dir: &Path) -> PathBuf {
             creds.display().to_string()
         ),
     );
-    text = replace_once(
-        &text,
-        r#"cert_common_names: ["edge-1.skillmem.lan", "edge-2.skillmem.lan"]"#,
-        r#"usernames: ["edge-1", "edge-2"]"#,
-    );
+    for edge in ["edge-1", "edge-2"] {
+        text = replace_once(
+            &text,
+            &format!(r#"cert_common_names: ["{edge}.skillmem.lan"]"#),
+            &format!(r#"usernames: ["{edge}"]"#),
+        );
+    }
     text = replace_once(
         &text,
         r#"cert_common_names: ["learner-1.skillmem.lan"]"#,
@@ -292,6 +297,36 @@ fn exercise(dir: &Path, learner: PathBuf, edge_zenoh: PathBuf, evil_zenoh: PathB
                 dmp: spec.dmp.clone(),
             });
         }
+        // It would impersonate edge-1 towards the learner: watch edge-1's
+        // commands (to answer them first) and put reports on edge-1's key.
+        // One report on its own key is the control: that one arrives.
+        let seen = Arc::new(AtomicU64::new(0));
+        let _watch = {
+            let seen = seen.clone();
+            evil.subscribe(&keys::rollout_command(&skill, &edge_id), move |_| {
+                seen.fetch_add(1, Ordering::Relaxed);
+            })
+            .expect("subscribe")
+        };
+        let edge_2 = NodeId::new("edge-2").expect("valid");
+        let report = |edge: &NodeId, seq| RolloutReport {
+            id: RolloutId { session: 7, seq },
+            edge: edge.clone(),
+            model_version: 0,
+            outcome: RolloutOutcome::Failed("forged".into()),
+            timing: LoopTiming::default(),
+        };
+        let as_edge_1 = evil
+            .publisher(&keys::rollout_report(&skill, &edge_id), Qos::Reliable)
+            .expect("publisher");
+        let own = evil
+            .publisher(&keys::rollout_report(&skill, &edge_2), Qos::Reliable)
+            .expect("publisher");
+        for seq in 0..3 {
+            let _ = as_edge_1.put(&report(&edge_id, seq));
+        }
+        let _ = own.put(&report(&edge_2, 9));
+
         // The learner's next version still arrives, and is the one held.
         train(&service, vec![task(2)], &live, &|_, _| {}, None).expect("session");
         let after = status(&|s| s.model_version >= 2);
@@ -301,6 +336,23 @@ fn exercise(dir: &Path, learner: PathBuf, edge_zenoh: PathBuf, evil_zenoh: PathB
             after.rollouts, learner_rollouts,
             "edge-2's commands ran nothing ({} before)",
             before.rollouts
+        );
+        assert_eq!(
+            seen.load(Ordering::Relaxed),
+            0,
+            "edge-2 saw none of edge-1's commands"
+        );
+        let unsolicited = || service.link().rejected().get("unsolicited").copied();
+        let deadline = std::time::Instant::now() + Duration::from_secs(10);
+        while unsolicited().is_none() && std::time::Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        std::thread::sleep(Duration::from_millis(300));
+        assert_eq!(
+            unsolicited(),
+            Some(1),
+            "only edge-2's report on its own key reached the learner: {:?}",
+            service.link().rejected()
         );
     }
 }
