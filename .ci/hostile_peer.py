@@ -16,7 +16,8 @@ forgery did. Peer mode on loopback, as `deploy/edge-sim.toml`:
    NaN and 1e300 theta, a NaN task, a theta of the wrong length, a DMP of
    10^6 bases; exec and predict queries with a NaN task or garbage;
 3. the edge's model version is still 4, it ran nothing, its status counts
-   the refusals by reason, and `status/*` answers once per node;
+   exactly the expected refusals by reason, and `status/*` answers once per
+   node;
 4. the learner is stopped and `train --samples 6` resumes on M: the edge
    follows the new session to version 6, the forged 2^62 notwithstanding.
 
@@ -207,6 +208,9 @@ def main():
 
 def attack(learner):
     z = open_session([PORT + 9], [PORT, PORT + 1])
+    # The intruder's token first, long before its model: the edge must know
+    # it is alive, or that model counts as learner_not_alive.
+    token = z.liveliness().declare_token(f"{ROOT}/alive/learner/intruder")
     before = wait_for(z, EDGE, "model version 4", lambda s: s["model_version"] == 4)
     wait_for(z, LEARNER, "serving", lambda s: s["model_version"] == 4)
     latest = [b for k, b in replies(z, f"{ROOT}/model/latest") if k is not None]
@@ -220,8 +224,6 @@ def attack(learner):
     print(f"hostile_peer: model v{m.version}, {len(m.beta)} beta values, session {m.session}")
 
     big = 1 << 62
-    token = z.liveliness().declare_token(f"{ROOT}/alive/learner/intruder")
-    time.sleep(0.3)
     forged = [
         m.encode(version=big, beta=[math.nan] + m.beta[1:]),  # the review's: not_finite
         m.encode(version=big, session=m.session ^ 0xDEADBEEF),  # session
@@ -236,14 +238,17 @@ def attack(learner):
         put(z, f"{ROOT}/model", b)
 
     good = m.encode()
-    garbage = [b"garbage", b"", good[: len(good) // 2], b"SK" + bytes([WIRE_VERSION, 5]) + b"\xff" * 7 + b"\x7f"]
+    # Each key's own kind in the envelope whose length prefix claims 2^63
+    # bytes, so that the decoder gets as far as the length.
     keys = [
-        f"{ROOT}/edge/{EDGE}/cmd", f"{ROOT}/edge/{EDGE}/record", f"{ROOT}/edge/{EDGE}/telemetry",
-        f"{ROOT}/edge/ghost/record", f"{ROOT}/model", f"{ROOT}/model/latest", f"{ROOT}/predict",
-        f"{ROOT}/status/{EDGE}",
+        (f"{ROOT}/edge/{EDGE}/cmd", 1), (f"{ROOT}/edge/{EDGE}/record", 2),
+        (f"{ROOT}/edge/{EDGE}/telemetry", 7), (f"{ROOT}/edge/ghost/record", 2),
+        (f"{ROOT}/model", 3), (f"{ROOT}/model/latest", 3), (f"{ROOT}/predict", 5),
+        (f"{ROOT}/status/{EDGE}", 0),
     ]
-    for k in keys:
-        for g in garbage:
+    for k, kind in keys:
+        claims_huge = b"SK" + bytes([WIRE_VERSION, kind]) + b"\xff" * 7 + b"\x7f"
+        for g in [b"garbage", b"", good[: len(good) // 2], claims_huge]:
             put(z, k, g)
 
     dof, per = m.dof, m.per_dof
@@ -251,13 +256,13 @@ def attack(learner):
     bad_theta = lambda v: [v] + zero[1:]
     cmd_key = f"{ROOT}/edge/{EDGE}/cmd"
     huge_dmp = u64(1_000_000) + m.dmp[8:]
-    for seq, payload in enumerate([
+    for payload in [
         command(1, [0.5, 1.0], bad_theta(math.nan), dof, per, m.dmp),  # not_finite
         command(2, [0.5, 1.0], bad_theta(1e300), dof, per, m.dmp),  # magnitude
         command(3, [math.nan, 1.0], zero, dof, per, m.dmp),  # not_finite
         command(4, [0.5, 1.0], zero, dof, per, m.dmp, values=[0.0]),  # undecodable
         command(5, [0.5, 1.0], zero, dof, per, huge_dmp),  # shape
-    ]):
+    ]:
         put(z, cmd_key, payload)
     exec_key = f"{ROOT}/edge/{EDGE}/exec"
     nan_task = envelope("exec", floats([math.nan, 0.0]))
@@ -274,12 +279,17 @@ def attack(learner):
         "not_finite": 3, "session": 2, "learner_not_alive": 1, "shape": 2,
         "skill": 1, "magnitude": 2, "stale": 1,
     }
-    s = wait_for(
+    delta = lambda s: {k: n - before["rejected"].get(k, 0) for k, n in s["rejected"].items()}
+    wait_for(
         z, EDGE, f"rejected >= {expected}",
-        lambda s: all(s["rejected"].get(k, 0) - before["rejected"].get(k, 0) >= n for k, n in expected.items()),
+        lambda s: all(delta(s).get(k, 0) >= n for k, n in expected.items()),
         timeout=20.0,
     )
+    time.sleep(0.5)
+    s = status(z, EDGE)
     print(f"hostile_peer: the edge refused {s['rejected']}")
+    if {k: n for k, n in delta(s).items() if n} != expected:
+        fail(f"the edge's refusals are not exactly {expected}: {delta(s)}")
     if s["model_version"] != 4:
         fail(f"the edge took a forged model: version {s['model_version']}")
     if s["rollouts"] != before["rollouts"] or s["faults"] != 0:

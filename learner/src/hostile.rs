@@ -25,6 +25,8 @@
 //! deployment is checked against.
 
 use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::Context;
@@ -39,13 +41,14 @@ use skillmem_shared::msg::{
 use skillmem_shared::rollout::{RolloutRecord, RolloutStats};
 use skillmem_shared::signal::Signal;
 use skillmem_shared::task::Task;
-use skillmem_shared::wire;
+use skillmem_shared::wire::{self, Message};
 use skillmem_transport::{Handle, JsonPublisher, Node, Publisher, Qos};
 
-/// Garbage, empty, a truncated `model`, and an envelope whose length prefix
-/// claims 2⁶³ bytes.
-fn garbage(truncate: &[u8]) -> [Vec<u8>; 4] {
-    let mut claims_huge = vec![b'S', b'K', wire::WIRE_VERSION, 5];
+/// Garbage, empty, a truncated `model`, and an envelope of `kind` (the
+/// key's own message kind, so that the decoder gets as far as the length)
+/// whose first length prefix claims 2⁶³ bytes.
+fn garbage(truncate: &[u8], kind: u8) -> [Vec<u8>; 4] {
+    let mut claims_huge = vec![b'S', b'K', wire::WIRE_VERSION, kind];
     claims_huge.extend_from_slice(&[0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0x7F]);
     [
         b"garbage".to_vec(),
@@ -81,10 +84,11 @@ pub struct HostilePeer {
     dmp: DmpConfig,
     models: Publisher<ElmModel>,
     commands: Publisher<RolloutCommand>,
-    raw: Vec<(String, JsonPublisher)>,
+    /// Raw publishers on every key, with the kind of the key's messages.
+    raw: Vec<(u8, JsonPublisher)>,
     records: Publisher<RolloutReport>,
     _intruder: Handle,
-    seq: std::sync::atomic::AtomicU64,
+    seq: AtomicU64,
 }
 
 /// The peer's fake learner (its liveliness token is declared).
@@ -102,6 +106,9 @@ impl HostilePeer {
         edge: &NodeId,
         dmp: DmpConfig,
     ) -> anyhow::Result<Self> {
+        // The intruder's token first: the edge must know it is alive before
+        // the first volley, or its model counts as `learner_not_alive`.
+        let intruder = node.token(&keys::alive_learner(skill, &NodeId::new(INTRUDER)?))?;
         let models = node.publisher(&keys::model(skill), Qos::Reliable)?;
         let commands = node.publisher(&keys::rollout_command(skill, edge), Qos::Reliable)?;
         let records = node.publisher(&keys::rollout_report(skill, edge), Qos::Reliable)?;
@@ -119,19 +126,31 @@ impl HostilePeer {
             .context("no model from the learner")?;
         let ghost = NodeId::new(GHOST)?;
         let raw = [
-            keys::model(skill).key().to_string(),
-            keys::rollout_command(skill, edge).key().to_string(),
-            keys::rollout_report(skill, edge).key().to_string(),
-            keys::rollout_report(skill, &ghost).key().to_string(),
-            keys::telemetry(skill, edge).key().to_string(),
-            keys::model_latest(skill).key().to_string(),
-            keys::predict(skill).key().to_string(),
-            keys::status(skill, edge),
+            (keys::model(skill).key().to_string(), ElmModel::KIND),
+            (
+                keys::rollout_command(skill, edge).key().to_string(),
+                RolloutCommand::KIND,
+            ),
+            (
+                keys::rollout_report(skill, edge).key().to_string(),
+                RolloutReport::KIND,
+            ),
+            (
+                keys::rollout_report(skill, &ghost).key().to_string(),
+                RolloutReport::KIND,
+            ),
+            (
+                keys::telemetry(skill, edge).key().to_string(),
+                LoopTiming::KIND,
+            ),
+            (keys::model_latest(skill).key().to_string(), ElmModel::KIND),
+            (keys::predict(skill).key().to_string(), PredictRequest::KIND),
+            // JSON: no kind; any byte.
+            (keys::status(skill, edge), 0),
         ]
         .into_iter()
-        .map(|k| Ok((k.clone(), node.json_publisher(&k)?)))
+        .map(|(k, kind)| Ok((kind, node.json_publisher(&k)?)))
         .collect::<anyhow::Result<_>>()?;
-        let intruder = node.token(&keys::alive_learner(skill, &NodeId::new(INTRUDER)?))?;
         Ok(Self {
             node,
             skill: skill.clone(),
@@ -143,7 +162,7 @@ impl HostilePeer {
             raw,
             records,
             _intruder: intruder,
-            seq: std::sync::atomic::AtomicU64::new(1),
+            seq: AtomicU64::new(1),
         })
     }
 
@@ -203,7 +222,7 @@ impl HostilePeer {
         let task = Task(vec![0.5; real.input.space().dim()]);
         let id = || RolloutId {
             session: 0xBAD,
-            seq: self.seq.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+            seq: self.seq.fetch_add(1, Ordering::Relaxed),
         };
         let theta = |v: f64| {
             let mut t = Theta::zeros(dof, per_dof);
@@ -245,8 +264,8 @@ impl HostilePeer {
             .put(wire::encode_as::<RolloutCommand, _>(&short)?)?;
 
         let good = wire::encode(real)?;
-        for (_, p) in &self.raw {
-            for bytes in garbage(&good) {
+        for (kind, p) in &self.raw {
+            for bytes in garbage(&good, *kind) {
                 p.put(bytes)?;
             }
         }
@@ -308,7 +327,7 @@ impl HostilePeer {
 
     /// Answers every command on the edge's key with four forged reports
     /// (see the module doc) until the handle drops.
-    pub fn mimic(&self) -> anyhow::Result<Handle> {
+    pub fn mimic(&self) -> anyhow::Result<Mimic> {
         let ghost = NodeId::new(GHOST)?;
         let own = self.node.publisher(
             &keys::rollout_report(&self.skill, &self.edge),
@@ -318,6 +337,8 @@ impl HostilePeer {
             .node
             .publisher(&keys::rollout_report(&self.skill, &ghost), Qos::Reliable)?;
         let (edge, dof) = (self.edge.clone(), self.real.dof);
+        let answered = Arc::new(AtomicU64::new(0));
+        let counter = answered.clone();
         let handle = self.node.subscribe(
             &keys::rollout_command(&self.skill, &self.edge),
             move |cmd: Result<RolloutCommand, _>| {
@@ -334,8 +355,26 @@ impl HostilePeer {
                 let _ = other.put(&report(&edge, Self::record(dof, n, 0.0)));
                 let _ = own.put(&report(&edge, Self::record(dof, n, f64::NAN)));
                 let _ = own.put(&report(&edge, Self::record(dof + 1, n, 0.0)));
+                counter.fetch_add(1, Ordering::Relaxed);
             },
         )?;
-        Ok(handle)
+        Ok(Mimic {
+            _handle: handle,
+            answered,
+        })
+    }
+}
+
+/// A running [`HostilePeer::mimic`]: stops when dropped.
+pub struct Mimic {
+    _handle: Handle,
+    answered: Arc<AtomicU64>,
+}
+
+impl Mimic {
+    /// Commands answered so far (with four forged reports each).
+    #[must_use]
+    pub fn answered(&self) -> u64 {
+        self.answered.load(Ordering::Relaxed)
     }
 }

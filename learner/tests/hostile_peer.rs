@@ -120,11 +120,28 @@ fn a_hostile_peer_changes_nothing_the_edge_does() {
         stop.store(true, Ordering::Relaxed);
         (result.expect("session"), flood.join().expect("flood"))
     });
-    drop(mimic);
     let s = wait(&|s| s.model_version == 4);
     assert_eq!(s.faults, 0);
     let rollouts = service.link().rollouts_per_edge()[&edge] - before;
+    // Every report that is not the edge's own is refused, once: per volley
+    // 1 invented report and the edge's 4 refusals of its hostile commands
+    // (5 of them in the first volley), and 4 forgeries for every command
+    // the mimic answered — the learner's and the volleys'. Those of the
+    // last rollout may still be on their way.
+    let routed_elsewhere = 5 + 5 * volleys + 4 * mimic.answered();
+    let mimicked = || {
+        let r = service.link().rejected();
+        ["impostor", "not_finite", "shape", "unsolicited"]
+            .iter()
+            .map(|k| r.get(*k).copied().unwrap_or(0))
+            .sum::<u64>()
+    };
+    let deadline = std::time::Instant::now() + Duration::from_secs(10);
+    while mimicked() < routed_elsewhere && std::time::Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(50));
+    }
     let refused = service.link().rejected();
+    drop(mimic);
     eprintln!("{volleys} volleys over {rollouts} rollouts; the learner refused {refused:?}");
     assert!(volleys >= 1);
     let count = |k: &str| refused.get(k).copied().unwrap_or(0);
@@ -137,10 +154,10 @@ fn a_hostile_peer_changes_nothing_the_edge_does() {
     ] {
         assert!(count(k) >= 1, "{k}: {refused:?}");
     }
-    assert!(
-        count("impostor") + count("not_finite") + count("shape") + count("unsolicited")
-            >= 4 * rollouts,
-        "every forged report was refused: {refused:?}"
+    assert_eq!(
+        count("impostor") + count("not_finite") + count("shape") + count("unsolicited"),
+        routed_elsewhere,
+        "every forged report was refused, once: {refused:?}"
     );
     // ... and learnt exactly what an undisturbed in-process run learns.
     let spec = arm2_spec(3);

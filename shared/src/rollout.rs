@@ -42,6 +42,16 @@ pub enum RecordError {
         /// The signal's name.
         signal: &'static str,
     },
+    /// A signal's period is not finite and positive, or not `q_ref`'s.
+    #[error("{signal} has period {period_s} s, expected {want_s} s (finite, > 0)")]
+    Period {
+        /// The signal's name.
+        signal: &'static str,
+        /// Its period, s.
+        period_s: f64,
+        /// `q_ref`'s period, s.
+        want_s: f64,
+    },
 }
 
 impl RecordError {
@@ -49,7 +59,7 @@ impl RecordError {
     #[must_use]
     pub fn reason(&self) -> &'static str {
         match self {
-            Self::Shape { .. } => "shape",
+            Self::Shape { .. } | Self::Period { .. } => "shape",
             Self::NotFinite { .. } => "not_finite",
         }
     }
@@ -91,12 +101,17 @@ pub struct RolloutRecord {
 }
 
 impl RolloutRecord {
-    /// Checks what every learner-side use of a record assumes: `q_ref`, `q`,
-    /// `u_ffwd` and `u_fb` are `dof` channels of one length ≥ 1, the
-    /// pressures (if any) of that length, every sample finite. A record from
-    /// the network is checked before it reaches the ILC.
+    /// Checks that a record is consistent in itself: `q_ref`, `q`, `u_ffwd`
+    /// and `u_fb` are `dof` channels of one length ≥ 1 and one finite,
+    /// positive period, the pressures (if any) of that length and period,
+    /// every sample finite — what the ILC's indexing and the delay
+    /// estimator assume. A record from the network is checked before it
+    /// reaches them. Whether its length is the one the task should have is
+    /// not checked here (the learner does not know it before the first
+    /// record of a task).
     pub fn check(&self, dof: usize) -> Result<(), RecordError> {
         let want_len = self.q_ref.len().max(1);
+        let want_s = self.q_ref.period_s();
         let mut signals = vec![
             ("q_ref", &self.q_ref, Some(dof)),
             ("q", &self.q, Some(dof)),
@@ -115,6 +130,13 @@ impl RolloutRecord {
                     len: s.len(),
                     want_channels,
                     want_len,
+                });
+            }
+            if !(want_s.is_finite() && want_s > 0.0) || s.period_s() != want_s {
+                return Err(RecordError::Period {
+                    signal,
+                    period_s: s.period_s(),
+                    want_s,
                 });
             }
             if s.as_slice().iter().any(|x| !x.is_finite()) {
@@ -179,6 +201,18 @@ mod tests {
         let mut r = record(2, 50);
         r.pressure = Some(Signal::zeros(4, 10, 0.02));
         assert_eq!(shape(r, 2), "pressure");
+
+        let mut r = record(2, 50);
+        r.u_fb = Signal::zeros(2, 50, 0.01);
+        assert!(matches!(
+            r.check(2),
+            Err(RecordError::Period { signal: "u_fb", .. })
+        ));
+        for period in [0.0, -0.02, f64::NAN] {
+            let mut r = record(2, 50);
+            r.q_ref = Signal::zeros(2, 50, period);
+            assert_eq!(r.check(2).unwrap_err().reason(), "shape", "{period}");
+        }
 
         let mut r = record(2, 50);
         r.u_ffwd.set(1, 7, f64::NAN);

@@ -121,6 +121,8 @@ fn run(
 ) -> anyhow::Result<SessionResult> {
     anyhow::ensure!(!edges.is_empty(), "no edge to train with");
     let queue = WorkQueue::new(queue);
+    // Why each edge that gave its task back did so (for the error if all did).
+    let given_back = Mutex::new(Vec::<String>::new());
     let result = Mutex::new(SessionResult::default());
     let (ilc, dmp) = {
         let s = lock(service.skill());
@@ -150,7 +152,8 @@ fn run(
         let workers: Vec<_> = edges
             .iter()
             .map(|edge| {
-                let (queue, result, ilc, dmp) = (&queue, &result, &ilc, &dmp);
+                let (queue, result, ilc, dmp, given_back) =
+                    (&queue, &result, &ilc, &dmp, &given_back);
                 scope.spawn(move || -> anyhow::Result<()> {
                     let mut runner = remote(service.link(), edge, dmp, recorder);
                     let mut maps = MapCache::new(dmp.clone());
@@ -171,6 +174,7 @@ fn run(
                                         "edge {edge} lost during task {:?} ({e}): re-queued",
                                         task.0
                                     );
+                                    lock(given_back).push(format!("{edge}: {e}"));
                                     taken.give_back();
                                     return Ok(());
                                 }
@@ -202,7 +206,8 @@ fn run(
     let left = queue.left();
     anyhow::ensure!(
         left == 0,
-        "{left} training tasks left: every edge of the session was lost"
+        "{left} training tasks left: every edge of the session was lost or did not answer ({})",
+        lock(&given_back).join("; ")
     );
     let mut r = result.into_inner().unwrap_or_else(PoisonError::into_inner);
     r.snapshots.sort_by_key(|m| m.version);
