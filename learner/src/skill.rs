@@ -191,15 +191,36 @@ impl Skill {
         &mut self,
         runner: &mut R,
     ) -> Result<Option<DelayEstimate>, SkillError> {
-        let Some(task) = self.spec.probe_task.clone() else {
+        let d = Self::measure_probe(&self.spec, runner)?;
+        if let Some(d) = d {
+            self.record_probe(d)?;
+        }
+        Ok(d)
+    }
+
+    /// Records a delay [`Skill::measure_probe`] measured (journalled first,
+    /// with a durable memory).
+    pub fn record_probe(&mut self, d: DelayEstimate) -> Result<(), SkillError> {
+        self.commit(Entry::Probe(d))
+    }
+
+    /// The rollouts and the estimate of [`Skill::probe_delay`], without the
+    /// skill: a session runs them without holding it (the `predict`
+    /// queryable and the other edges' workers need it meanwhile), then
+    /// [`Skill::record_probe`]s the result.
+    pub fn measure_probe<R: RolloutRunner + ?Sized>(
+        spec: &SkillSpec,
+        runner: &mut R,
+    ) -> Result<Option<DelayEstimate>, SkillError> {
+        let Some(task) = spec.probe_task.clone() else {
             return Ok(None);
         };
-        let per_dof = self.spec.dmp.params_per_dof();
-        let zero = Theta::zeros(self.spec.dof, per_dof);
+        let per_dof = spec.dmp.params_per_dof();
+        let zero = Theta::zeros(spec.dof, per_dof);
         let mut bump = zero.clone();
-        let k = self.spec.dmp.basis / 2;
-        for j in 0..self.spec.dof {
-            bump.of_dof_mut(j)[k] = PROBE_HEIGHT * self.spec.dmp.k_s;
+        let k = spec.dmp.basis / 2;
+        for j in 0..spec.dof {
+            bump.of_dof_mut(j)[k] = PROBE_HEIGHT * spec.dmp.k_s;
         }
         // Average PROBE_REPEATS rollouts of each: every rollout has its own
         // transport delay, whose effect on a moving task averages out while
@@ -219,13 +240,9 @@ impl Skill {
         a.q.as_mut_slice().iter_mut().for_each(|x| *x *= w);
         b.q.as_mut_slice().iter_mut().for_each(|x| *x *= w);
         let period = a.q.period_s();
-        let max = (self.spec.ilc.max_delay_s / period.max(f64::MIN_POSITIVE)).round() as usize;
-        let Some(steps) = pulse_delay(&a, &b, max) else {
-            return Ok(None);
-        };
-        let d = DelayEstimate::new(steps, period, DelaySource::Probe);
-        self.commit(Entry::Probe(d))?;
-        Ok(Some(d))
+        let max = (spec.ilc.max_delay_s / period.max(f64::MIN_POSITIVE)).round() as usize;
+        Ok(pulse_delay(&a, &b, max)
+            .map(|steps| DelayEstimate::new(steps, period, DelaySource::Probe)))
     }
 
     /// Runs ILC on `task` from θ₀ = PS(τ) without consolidating (nor

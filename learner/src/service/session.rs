@@ -29,7 +29,7 @@ use super::work_queue::WorkQueue;
 use crate::optimize::optimize;
 use crate::record::Recorder;
 use crate::runner::RolloutRunner;
-use crate::skill::TaskReport;
+use crate::skill::{Skill, TaskReport};
 use crate::store::SessionTag;
 
 /// What a session produced.
@@ -43,6 +43,18 @@ pub struct SessionResult {
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// An error with its causes, `outer: inner: …`.
+fn chain(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut out = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        out.push_str(": ");
+        out.push_str(&c.to_string());
+        cause = c.source();
+    }
+    out
 }
 
 /// Joins scoped workers; the first error (or panic) wins.
@@ -131,17 +143,25 @@ fn run(
     // A skill whose delay comes from a probe measures it first, on the
     // first edge that answers.
     if lock(service.skill()).needs_probe() {
+        // Measured without holding the skill (a silent edge costs its wait).
+        let spec = lock(service.skill()).spec().clone();
         let mut probed = false;
         for edge in edges {
             let mut runner = remote(service.link(), edge, &dmp, recorder);
-            match lock(service.skill()).probe_delay(runner.as_mut()) {
+            match Skill::measure_probe(&spec, runner.as_mut()) {
                 Ok(d) => {
                     tracing::info!("delay probe on {edge}: {d:?}");
+                    if let Some(d) = d {
+                        lock(service.skill()).record_probe(d)?;
+                    }
                     probed = true;
                     break;
                 }
                 Err(e) if RemoteError::is_edge_unavailable(&e) => {
-                    tracing::warn!("delay probe on {edge} failed ({e}); trying the next edge");
+                    tracing::warn!(
+                        "delay probe on {edge} failed ({}); trying the next edge",
+                        chain(&e)
+                    );
                 }
                 Err(e) => return Err(e.into()),
             }
@@ -170,11 +190,12 @@ fn run(
                                 // back to the queue for another edge, this
                                 // worker ends.
                                 Err(e) if RemoteError::is_edge_unavailable(&e) => {
+                                    let why = chain(&e);
                                     tracing::warn!(
-                                        "edge {edge} lost during task {:?} ({e}): re-queued",
+                                        "edge {edge} lost during task {:?} ({why}): re-queued",
                                         task.0
                                     );
-                                    lock(given_back).push(format!("{edge}: {e}"));
+                                    lock(given_back).push(format!("{edge}: {why}"));
                                     taken.give_back();
                                     return Ok(());
                                 }
