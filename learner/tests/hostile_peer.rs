@@ -23,7 +23,9 @@ use skillmem_learner::service::learner::LearnerService;
 use skillmem_learner::service::session::train;
 use skillmem_learner::service::spawn::{EdgeProcesses, EdgeProgram};
 use skillmem_learner::skill::Skill;
+use skillmem_learner::skills::affetto::affetto_spec;
 use skillmem_learner::skills::arm2::arm2_spec;
+use skillmem_robots::kind::PlantKind;
 use skillmem_robots::robot::arm2::Arm2Robot;
 use skillmem_robots::robot::shapes::ShapeFamily;
 use skillmem_shared::keys;
@@ -199,4 +201,61 @@ fn a_hostile_peer_changes_nothing_the_edge_does() {
         .expect("query");
     assert_eq!(all.len(), 2, "the learner's and the edge's");
     drop(peer);
+}
+
+/// A skill that probes its delay (Affetto) with a ghost edge first in the
+/// session's list: the probe moves on to the real edge, which also learns
+/// the task the ghost gave back — the same delay and memory as a session
+/// without the ghost.
+#[test]
+fn a_ghost_edge_first_in_the_list_costs_the_probe_and_the_session_nothing_but_a_wait() {
+    let port = 17_670;
+    let program = EdgeProgram {
+        path: PathBuf::from(env!("CARGO_BIN_EXE_skillmem-learner")),
+        subcommand: vec!["edge-worker".into()],
+    }
+    .with_plant(PlantKind::Affetto);
+    let session = |ghost: bool, port: u16| {
+        let node = Arc::new(Node::open(&ZenohConfig::loopback(port, &[])).expect("zenoh"));
+        let service = LearnerService::start(
+            node,
+            affetto_spec(3),
+            NodeId::new("learner").expect("valid"),
+            WAIT,
+        )
+        .expect("service");
+        let _edges =
+            EdgeProcesses::spawn(&program, "zz-real-", 1, port + 1, port, "max").expect("spawn");
+        let ghost_node = Node::open(&ZenohConfig::loopback(port + 9, &[port])).expect("zenoh");
+        let affetto = NodeId::new("affetto").expect("valid");
+        let _token = ghost.then(|| {
+            ghost_node
+                .token(&keys::alive_edge(
+                    &affetto,
+                    &NodeId::new("aaa-ghost").expect("valid"),
+                ))
+                .expect("token")
+        });
+        let live = service.link().wait_for_edges(1 + usize::from(ghost), WAIT);
+        assert_eq!(live.len(), 1 + usize::from(ghost), "{live:?}");
+        let task = Task(vec![0.4, 8.0]);
+        let result = train(&service, vec![task], &live, &|_, _| {}, None).expect("session");
+        let delay = lock_skill(&service).delay().map(|d| d.seconds);
+        let model = result.snapshots.last().expect("a model").clone();
+        (result.reports[0].0.clone(), delay, model)
+    };
+    let (edge, delay, model) = session(true, port);
+    assert_eq!(edge.as_str(), "zz-real-1");
+    let (_, undisturbed_delay, undisturbed) = session(false, port + 20);
+    assert!(delay.is_some(), "the probe measured a delay");
+    assert_eq!(delay, undisturbed_delay);
+    let bits = |b: &[f64]| b.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&model.beta), bits(&undisturbed.beta));
+}
+
+fn lock_skill(service: &LearnerService) -> std::sync::MutexGuard<'_, Skill> {
+    service
+        .skill()
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
 }

@@ -12,7 +12,8 @@
 //! after 10 s, `Timeout` after the rollout time-out: a liveliness token is
 //! all it takes to look like an edge), gives its task back to the queue
 //! ([`super::work_queue`]), for another edge; the session fails only if
-//! every edge is lost.
+//! every edge is lost. A skill that probes its delay probes on the first
+//! edge that answers; those that did not are left out of the session.
 
 use std::collections::VecDeque;
 use std::sync::{Mutex, PoisonError};
@@ -141,12 +142,14 @@ fn run(
         (s.spec().ilc.clone(), s.spec().dmp.clone())
     };
     // A skill whose delay comes from a probe measures it first, on the
-    // first edge that answers.
+    // first edge that answers; those that did not get no worker.
+    let mut edges: Vec<&NodeId> = edges.iter().collect();
     if lock(service.skill()).needs_probe() {
         // Measured without holding the skill (a silent edge costs its wait).
         let spec = lock(service.skill()).spec().clone();
         let mut probed = false;
-        for edge in edges {
+        let mut silent = Vec::new();
+        for &edge in &edges {
             let mut runner = remote(service.link(), edge, &dmp, recorder);
             match Skill::measure_probe(&spec, runner.as_mut()) {
                 Ok(d) => {
@@ -158,20 +161,25 @@ fn run(
                     break;
                 }
                 Err(e) if RemoteError::is_edge_unavailable(&e) => {
-                    tracing::warn!(
-                        "delay probe on {edge} failed ({}); trying the next edge",
-                        chain(&e)
-                    );
+                    let why = chain(&e);
+                    tracing::warn!("delay probe on {edge} failed ({why}); trying the next edge");
+                    lock(&given_back).push(format!("{edge}: {why}"));
+                    silent.push(edge.clone());
                 }
                 Err(e) => return Err(e.into()),
             }
         }
-        anyhow::ensure!(probed, "delay probe: no edge of the session answered");
+        anyhow::ensure!(
+            probed,
+            "delay probe: no edge of the session answered ({})",
+            lock(&given_back).join("; ")
+        );
+        edges.retain(|e| !silent.contains(e));
     }
     std::thread::scope(|scope| {
         let workers: Vec<_> = edges
             .iter()
-            .map(|edge| {
+            .map(|&edge| {
                 let (queue, result, ilc, dmp, given_back) =
                     (&queue, &result, &ilc, &dmp, &given_back);
                 scope.spawn(move || -> anyhow::Result<()> {
