@@ -322,6 +322,11 @@ fn exercise(dir: &Path, learner: PathBuf, edge_zenoh: PathBuf, evil_zenoh: PathB
         let own = evil
             .publisher(&keys::rollout_report(&skill, &edge_2), Qos::Reliable)
             .expect("publisher");
+        // A put before the client knows the learner's subscriber is not sent.
+        assert!(own
+            .wait_matching(Duration::from_secs(10))
+            .expect("matching"));
+        let _ = as_edge_1.wait_matching(Duration::from_secs(2));
         for seq in 0..3 {
             let _ = as_edge_1.put(&report(&edge_id, seq));
         }
