@@ -162,23 +162,10 @@ impl ElmModel {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::task::TaskAxis;
     use proptest::prelude::*;
 
     fn space() -> TaskSpace {
-        TaskSpace::new(vec![
-            TaskAxis {
-                name: "shape".into(),
-                low: 0.0,
-                high: 1.0,
-            },
-            TaskAxis {
-                name: "load_kg".into(),
-                low: 0.0,
-                high: 2.0,
-            },
-        ])
-        .expect("valid")
+        TaskSpace::from_bounds(&[("shape", 0.0, 1.0), ("load_kg", 0.0, 2.0)]).expect("valid")
     }
 
     fn model() -> ElmModel {
