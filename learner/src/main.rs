@@ -280,10 +280,20 @@ struct BootstrapArgs {
     /// The stall rule's relative progress that counts [default: the skill's, 0.01].
     #[arg(long)]
     min_gain: Option<f64>,
-    /// The paper's memory input: every task axis scaled linearly into
-    /// [−1, 1] (Affetto's default scales the duration on a log scale).
+    /// The paper's memory: every task axis scaled linearly into [−1, 1],
+    /// H = 50, λ = 1e-3 (Affetto's default takes ln T and 1/T as inputs, λ = 1e-4).
     #[arg(long)]
     linear_input: bool,
+    /// fig9: the duration's memory input, linear, log or log-reciprocal (ln T
+    /// and 1/T, two inputs) [default: the skill's, log-reciprocal]; after --linear-input.
+    #[arg(long)]
+    duration_input: Option<skillmem_shared::task::AxisScale>,
+    /// The memory's hidden units H [default: the skill's].
+    #[arg(long)]
+    hidden: Option<usize>,
+    /// The memory's ridge λ [default: the skill's].
+    #[arg(long)]
+    ridge: Option<f64>,
     /// fig9: the simulated Affetto's pneumatics, smooth or flow [default: smooth].
     #[arg(long)]
     model: Option<skillmem_robots::plant::affetto::AffettoModel>,
@@ -308,6 +318,11 @@ enum Experiment {
     ///
     /// Writes DIR/plant.csv (shape,duration_s,pidf_mse,repeat_mse) and DIR/plant.md.
     Plant(commands::plant::PlantArgs),
+    /// The memory's representation by cross-validation on converged samples
+    /// of tuning seeds.
+    ///
+    /// Writes DIR/memory.csv, DIR/memory.md and the cache DIR/dataset.json.
+    Memory(commands::memory::MemoryArgs),
     /// ILC alone on one task from zero feed-forward: the MSE of every
     /// rollout, with the skill's stop rule or for exactly --rollouts.
     ///
@@ -788,6 +803,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
         Command::Memory(m) => memory_command(m),
         Command::Experiment(Experiment::Paper { quick, out }) => paper(&out, quick),
         Command::Experiment(Experiment::Plant(args)) => args.run(),
+        Command::Experiment(Experiment::Memory(args)) => args.run(),
         Command::Experiment(Experiment::Ilc(args)) => args.run(),
         Command::Experiment(Experiment::Fig7(args)) => run_bootstrap(&FIG7, args),
         Command::Experiment(Experiment::Fig9(args)) => run_bootstrap(&FIG9, args),
@@ -1012,6 +1028,9 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         patience,
         min_gain,
         linear_input,
+        duration_input,
+        hidden,
+        ridge,
         model,
         edges,
         port,
@@ -1083,6 +1102,9 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
             }
         },
         linear_input,
+        duration_scale: duration_input,
+        hidden,
+        ridge,
     };
     let start = Instant::now();
     eprintln!(

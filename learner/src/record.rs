@@ -444,15 +444,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("skillmem-record-{}", std::process::id()));
         let path = dir.join("fig7.mcap");
         let recorder = Recorder::create(&path, "arm2").expect("recorder");
-        let config = BootstrapConfig {
-            reps: 2,
-            samples: 2,
-            seed: 11,
-            tolerance_mse: None,
-            law: None,
-            stall: None,
-            linear_input: false,
-        };
+        let config = BootstrapConfig::new(2, 2, 11);
         let factory = crate::experiment::bootstrap::in_process(&FIG7, &Default::default());
         let result = run_with(
             &FIG7,

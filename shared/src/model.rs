@@ -1,7 +1,7 @@
 //! The skill memory's model as edges use it: PS(τ) = βᵀ σ(W_inp τ̂ + b) (paper eq. 4).
 //!
 //! ```text
-//! τ̂ = scale(τ) ∈ [−1, 1]ᴹ                      (the skill's declared bounds)
+//! τ̂ = scale(τ) ∈ [−1, 1]ᴹ                      (the skill's declared bounds and scales)
 //! h = σ(W_inp τ̂ + b),  σ(x) = 1 / (1 + e^{−x})  (H hidden units, paper: 50)
 //! PS(τ) = βᵀ h ∈ ℝᴺ,   N = DOF × (K + 2)        (θ, DOF-major)
 //! ```
@@ -36,7 +36,7 @@ impl ElmInput {
     #[must_use]
     pub fn new(space: TaskSpace, hidden: usize, seed: u64) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let m = space.dim();
+        let m = space.input_dim();
         let w_inp = (0..hidden * m)
             .map(|_| rng.random_range(-1.0..=1.0))
             .collect();

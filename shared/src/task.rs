@@ -7,7 +7,12 @@
 //! `τ̂ᵢ = 2 (τᵢ − lowᵢ) / (highᵢ − lowᵢ) − 1`, or on a log scale
 //! ([`AxisScale::Log`], for an axis such as a duration whose effect on the
 //! dynamics goes with its ratio, not its difference)
-//! `τ̂ᵢ = 2 (ln τᵢ − ln lowᵢ) / (ln highᵢ − ln lowᵢ) − 1`.
+//! `τ̂ᵢ = 2 (ln τᵢ − ln lowᵢ) / (ln highᵢ − ln lowᵢ) − 1`, or as two inputs
+//! ([`AxisScale::LogReciprocal`]), that log and the reciprocal
+//! `1 − 2 (1/τᵢ − 1/highᵢ) / (1/lowᵢ − 1/highᵢ)` (both −1 at the low bound):
+//! the feed-forward a duration T needs goes with powers of 1/T (velocity,
+//! acceleration), which a sigmoid of ln T alone bends poorly into
+//! (`docs/memory.md`). [`TaskSpace::input_dim`] counts the inputs.
 //! The scale is the memory's representation, not the task's: two spaces
 //! with the same axes and bounds hold the same tasks
 //! ([`TaskSpace::same_axes`]).
@@ -38,6 +43,33 @@ pub enum AxisScale {
     Linear,
     /// Linear in the logarithm (bounds > 0).
     Log,
+    /// Two inputs: linear in the logarithm and in the reciprocal (bounds > 0).
+    LogReciprocal,
+}
+
+impl std::str::FromStr for AxisScale {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "linear" => Ok(AxisScale::Linear),
+            "log" => Ok(AxisScale::Log),
+            "log-reciprocal" => Ok(AxisScale::LogReciprocal),
+            _ => Err(format!(
+                "`{s}`: an axis scale is linear, log or log-reciprocal"
+            )),
+        }
+    }
+}
+
+impl AxisScale {
+    /// How many inputs of the memory an axis of this scale makes.
+    #[must_use]
+    pub fn inputs(self) -> usize {
+        match self {
+            AxisScale::Linear | AxisScale::Log => 1,
+            AxisScale::LogReciprocal => 2,
+        }
+    }
 }
 
 /// The declared bounds of τ for one skill.
@@ -105,7 +137,7 @@ impl TaskSpace {
     pub fn new(axes: Vec<TaskAxis>) -> Result<Self, TaskError> {
         for a in &axes {
             // Written so that NaN bounds fail too.
-            let log_ok = a.scale != AxisScale::Log || a.low > 0.0;
+            let log_ok = a.scale == AxisScale::Linear || a.low > 0.0;
             if !(a.low.is_finite() && a.high.is_finite() && a.high > a.low && log_ok) {
                 return Err(TaskError::BadAxis {
                     name: a.name.clone(),
@@ -161,6 +193,12 @@ impl TaskSpace {
         self.axes.len()
     }
 
+    /// Number of the memory's inputs: [`TaskSpace::scale`]'s length.
+    #[must_use]
+    pub fn input_dim(&self) -> usize {
+        self.axes.iter().map(|a| a.scale.inputs()).sum()
+    }
+
     /// Checks that `task` lies in this space.
     pub fn validate(&self, task: &Task) -> Result<(), TaskError> {
         if task.0.len() != self.axes.len() {
@@ -182,18 +220,23 @@ impl TaskSpace {
         Ok(())
     }
 
-    /// τ scaled into [−1, 1]ᴹ by the declared bounds (validated first).
+    /// τ scaled into [−1, 1] by the declared bounds, one value per input
+    /// ([`TaskSpace::input_dim`]; validated first).
     pub fn scale(&self, task: &Task) -> Result<Vec<f64>, TaskError> {
         self.validate(task)?;
-        Ok(self
-            .axes
-            .iter()
-            .zip(&task.0)
-            .map(|(a, &v)| match a.scale {
-                AxisScale::Linear => 2.0 * (v - a.low) / (a.high - a.low) - 1.0,
-                AxisScale::Log => 2.0 * (v / a.low).ln() / (a.high / a.low).ln() - 1.0,
-            })
-            .collect())
+        let mut x = Vec::with_capacity(self.input_dim());
+        for (a, &v) in self.axes.iter().zip(&task.0) {
+            let log = || 2.0 * (v / a.low).ln() / (a.high / a.low).ln() - 1.0;
+            match a.scale {
+                AxisScale::Linear => x.push(2.0 * (v - a.low) / (a.high - a.low) - 1.0),
+                AxisScale::Log => x.push(log()),
+                AxisScale::LogReciprocal => {
+                    x.push(log());
+                    x.push(1.0 - 2.0 * (1.0 / v - 1.0 / a.high) / (1.0 / a.low - 1.0 / a.high));
+                }
+            }
+        }
+        Ok(x)
     }
 }
 
@@ -268,5 +311,30 @@ mod tests {
         assert_eq!(log.linear(), lin);
         assert!(lin.with_scale("shape", AxisScale::Log).is_err(), "log of 0");
         assert!(lin.with_scale("nope", AxisScale::Log).is_err());
+    }
+
+    #[test]
+    fn a_log_reciprocal_axis_makes_two_inputs_on_the_unit_box() {
+        let lin = TaskSpace::from_bounds(&[("shape", 0.0, 1.0), ("duration_s", 1.6, 25.6)])
+            .expect("valid");
+        let lr = lin
+            .with_scale("duration_s", AxisScale::LogReciprocal)
+            .expect("positive");
+        assert_eq!((lin.input_dim(), lr.input_dim(), lr.dim()), (2, 3, 2));
+        let x = |t: f64| lr.scale(&Task(vec![0.5, t])).expect("in bounds");
+        for (got, want) in x(1.6).iter().zip([0.0, -1.0, -1.0]) {
+            assert!((got - want).abs() < 1e-12, "{:?}", x(1.6));
+        }
+        for (got, want) in x(25.6).iter().zip([0.0, 1.0, 1.0]) {
+            assert!((got - want).abs() < 1e-12, "{:?}", x(25.6));
+        }
+        // 1/T at 3.2 s is halfway in 1/T between 1.6 s and ∞; here 1/25.6 is the top.
+        let mid = 1.0 - 2.0 * (1.0 / 3.2 - 1.0 / 25.6) / (1.0 / 1.6 - 1.0 / 25.6);
+        assert!((x(3.2)[2] - mid).abs() < 1e-12 && (x(6.4)[1]).abs() < 1e-12);
+        assert!(lr.same_axes(&lin) && lr.linear() == lin);
+        assert!(
+            lin.with_scale("shape", AxisScale::LogReciprocal).is_err(),
+            "1/0"
+        );
     }
 }

@@ -25,15 +25,7 @@ use skillmem_shared::task::Task;
 #[test]
 fn fig7_shows_the_bootstrapping_effect_on_held_out_seeds() {
     for seed in [11, 12, 13] {
-        let config = BootstrapConfig {
-            reps: 3,
-            samples: 15,
-            seed,
-            tolerance_mse: None,
-            law: None,
-            stall: None,
-            linear_input: false,
-        };
+        let config = BootstrapConfig::new(3, 15, seed);
         let result = bootstrap::run(&FIG7, &config, 2, &|_| {}).expect("experiment runs");
         let means = bootstrap::means(&result);
         let zero = result.zero_ffwd_mse;
@@ -93,15 +85,7 @@ fn pid_alone_misses_shape_50_by_28_mm_at_1_kg() {
 /// Issue 8's figures: fig9 at 2 repetitions × 20 samples, seed 1.
 #[test]
 fn fig9_shows_the_bootstrapping_effect_on_affetto() {
-    let config = BootstrapConfig {
-        reps: 2,
-        samples: 20,
-        seed: 1,
-        tolerance_mse: None,
-        law: None,
-        stall: None,
-        linear_input: false,
-    };
+    let config = BootstrapConfig::new(2, 20, 1);
     let result = bootstrap::run(&FIG9, &config, 2, &|_| {}).expect("experiment runs");
     let means = bootstrap::means(&result);
     let zero = result.zero_ffwd_mse;

@@ -2,6 +2,7 @@
 //! each an `Args` struct (clap) with a `run` method.
 
 pub mod ilc;
+pub mod memory;
 pub mod plant;
 
 use skillmem_learner::experiment::local;
@@ -25,6 +26,23 @@ pub struct PlantRunner {
 impl PlantRunner {
     /// The runner of `plant` (`model` is refused for a plant other than Affetto's).
     pub fn new(plant: PlantKind, model: Option<AffettoModel>) -> anyhow::Result<Self> {
+        let (skill, what, make) = Self::factory(plant, model)?;
+        Ok(Self {
+            skill,
+            what,
+            runner: make(),
+        })
+    }
+
+    /// [`PlantRunner::new`]'s parts, with a factory of runners (one per thread).
+    pub fn factory(
+        plant: PlantKind,
+        model: Option<AffettoModel>,
+    ) -> anyhow::Result<(
+        &'static SkillDef,
+        String,
+        Box<local::RunnerFactory<'static>>,
+    )> {
         anyhow::ensure!(
             model.is_none() || plant.default_skill() == "affetto",
             "--model is Affetto's (--plant affetto or affetto-udp), not {plant}'s"
@@ -40,11 +58,10 @@ impl PlantRunner {
             PlantKind::AffettoUdp => format!("affetto-udp, the {model} model's PIDF gains"),
             other => other.to_string(),
         };
-        let make = local::factory(plant, &settings, (skill.spec)(0).dmp);
-        Ok(Self {
+        Ok((
             skill,
             what,
-            runner: make(),
-        })
+            local::factory(plant, &settings, (skill.spec)(0).dmp),
+        ))
     }
 }

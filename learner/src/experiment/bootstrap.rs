@@ -41,7 +41,7 @@ use anyhow::Context;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use skillmem_shared::dmp::Theta;
-use skillmem_shared::task::Task;
+use skillmem_shared::task::{AxisScale, Task};
 
 pub use super::local::RunnerFactory;
 use skillmem_robots::kind::PlantSettings;
@@ -83,8 +83,33 @@ pub struct BootstrapConfig {
     pub law: Option<IlcLaw>,
     /// Overrides the stop rule's stall rule when set: (patience, min_gain).
     pub stall: Option<(usize, f64)>,
-    /// The paper's memory input: every task axis scaled linearly.
+    /// The paper's memory: every task axis scaled linearly, H = 50, λ = 1e-3.
     pub linear_input: bool,
+    /// Overrides the scale of the duration axis (Affetto) when set.
+    pub duration_scale: Option<AxisScale>,
+    /// Overrides the memory's hidden units H when set.
+    pub hidden: Option<usize>,
+    /// Overrides the memory's ridge λ when set.
+    pub ridge: Option<f64>,
+}
+
+impl BootstrapConfig {
+    /// `reps` × `samples` under master `seed`, every setting the skill's.
+    #[must_use]
+    pub fn new(reps: usize, samples: usize, seed: u64) -> Self {
+        Self {
+            reps,
+            samples,
+            seed,
+            tolerance_mse: None,
+            law: None,
+            stall: None,
+            linear_input: false,
+            duration_scale: None,
+            hidden: None,
+            ridge: None,
+        }
+    }
 }
 
 /// One repetition's results.
@@ -145,7 +170,7 @@ pub fn run_rep(
     on_task: &(dyn Fn() + Sync),
     recorder: Option<&Recorder>,
 ) -> anyhow::Result<RepResult> {
-    let seed = splitmix64(config.seed.wrapping_add(rep as u64));
+    let seed = rep_seed(config.seed, rep);
     let mut spec = (figure.skill.spec)(seed);
     if let Some(t) = config.tolerance_mse {
         spec.ilc.stop.tolerance_mse = t;
@@ -159,13 +184,28 @@ pub fn run_rep(
     }
     if config.linear_input {
         spec.space = spec.space.linear();
+        let paper = crate::skill_memory::MemoryConfig::default();
+        spec.memory.hidden = paper.hidden;
+        spec.memory.ridge = paper.ridge;
+    }
+    if let Some(scale) = config.duration_scale {
+        spec.space = spec
+            .space
+            .with_scale("duration_s", scale)
+            .context("--duration-input: the skill's duration axis")?;
+    }
+    if let Some(h) = config.hidden {
+        spec.memory.hidden = h;
+    }
+    if let Some(r) = config.ridge {
+        spec.memory.ridge = r;
     }
     let mut runner = match recorder {
         Some(r) => r.runner(Some(rep), runners()),
         None => runners(),
     };
     let mut skill = Skill::new(spec)?;
-    let mut order = ChaCha8Rng::seed_from_u64(seed ^ 0x5EED_7A5C);
+    let mut order = task_order(seed);
     let mut last = skill.evaluate(runner.as_mut(), test)?;
     let mut test_mse = vec![mean(&last)];
     let mut tasks = Vec::with_capacity(config.samples);
@@ -191,6 +231,33 @@ pub fn run_rep(
     })
 }
 
+/// The seed of repetition `rep` under master seed `master`: its memory's
+/// hidden weights and, through [`task_order`], its training tasks.
+#[must_use]
+pub fn rep_seed(master: u64, rep: usize) -> u64 {
+    splitmix64(master.wrapping_add(rep as u64))
+}
+
+/// The generator of a repetition's training tasks (drawn with the skill's
+/// `sample`, one after the other).
+#[must_use]
+pub fn task_order(rep_seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(rep_seed ^ 0x5EED_7A5C)
+}
+
+/// The skill's settings for an oracle run: `law` (or the skill's), no
+/// tolerance, the stall rule, at most [`ORACLE_MAX_ROLLOUTS`].
+#[must_use]
+pub fn oracle_spec(figure: &Figure, law: Option<IlcLaw>) -> crate::skill::SkillSpec {
+    let mut spec = (figure.skill.spec)(0);
+    if let Some(law) = law {
+        spec.ilc.law = law;
+    }
+    spec.ilc.stop.tolerance_mse = 0.0;
+    spec.ilc.stop.max_rollouts = ORACLE_MAX_ROLLOUTS;
+    spec
+}
+
 /// Most rollouts of an oracle run.
 pub const ORACLE_MAX_ROLLOUTS: usize = 50;
 
@@ -202,12 +269,7 @@ pub fn oracle(
     test: &[Task],
     runners: &RunnerFactory<'_>,
 ) -> anyhow::Result<Vec<f64>> {
-    let mut spec = (figure.skill.spec)(0);
-    if let Some(law) = config.law {
-        spec.ilc.law = law;
-    }
-    spec.ilc.stop.tolerance_mse = 0.0;
-    spec.ilc.stop.max_rollouts = ORACLE_MAX_ROLLOUTS;
+    let spec = oracle_spec(figure, config.law);
     let mut runner = runners();
     test.iter()
         .map(|task| {
@@ -220,6 +282,33 @@ pub fn oracle(
         .collect()
 }
 
+/// Zero-feed-forward MSE of every test task.
+pub fn zero_ffwd_tasks(
+    figure: &Figure,
+    test: &[Task],
+    runners: &RunnerFactory<'_>,
+) -> anyhow::Result<Vec<f64>> {
+    zero_ffwd(figure, test, runners, None)
+}
+
+fn zero_ffwd(
+    figure: &Figure,
+    test: &[Task],
+    runners: &RunnerFactory<'_>,
+    recorder: Option<&Recorder>,
+) -> anyhow::Result<Vec<f64>> {
+    let spec = (figure.skill.spec)(0);
+    let mut runner = match recorder {
+        Some(r) => r.runner(None, runners()),
+        None => runners(),
+    };
+    let zero = Theta::zeros(spec.dof, spec.dmp.params_per_dof());
+    Ok(test
+        .iter()
+        .map(|t| runner.rollout(t, &zero).map(|r| r.mse()))
+        .collect::<Result<Vec<_>, _>>()?)
+}
+
 /// Mean zero-feed-forward MSE over the test set.
 pub fn zero_ffwd_mse(
     figure: &Figure,
@@ -227,17 +316,7 @@ pub fn zero_ffwd_mse(
     runners: &RunnerFactory<'_>,
     recorder: Option<&Recorder>,
 ) -> anyhow::Result<f64> {
-    let spec = (figure.skill.spec)(0);
-    let mut runner = match recorder {
-        Some(r) => r.runner(None, runners()),
-        None => runners(),
-    };
-    let zero = Theta::zeros(spec.dof, spec.dmp.params_per_dof());
-    let mse: Result<Vec<f64>, _> = test
-        .iter()
-        .map(|t| runner.rollout(t, &zero).map(|r| r.mse()))
-        .collect();
-    Ok(mean(&mse?))
+    Ok(mean(&zero_ffwd(figure, test, runners, recorder)?))
 }
 
 /// Runs every repetition in process, `threads` at a time; `progress` is called as each ends.

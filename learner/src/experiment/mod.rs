@@ -7,6 +7,7 @@
 //! * [`fig8ck`] — Affetto hand paths with zero feed-forward and PS(τ) after 2 and 20 samples;
 //! * [`fig8b`] — the ILC grid search on one Affetto task (window × gain);
 //! * [`ilc`] — ILC alone on one task from zero feed-forward, with its stop rule or for a fixed count;
+//! * [`memory_cv`] — the memory's representation chosen by cross-validation on converged samples;
 //! * [`plant`] — how hard a plant is: feedback-only MSE, rollout-to-rollout scatter, oscillation and probe delay on the test set;
 //! * [`paths`] — the protocol of the path figures (fig5, fig8ck), for any robot;
 //! * [`pool`] — independent jobs on a few threads, results in order;
@@ -24,6 +25,7 @@ pub mod fig8ck;
 pub mod fig9;
 pub mod ilc;
 pub mod local;
+pub mod memory_cv;
 pub mod paths;
 pub mod plant;
 pub mod pool;

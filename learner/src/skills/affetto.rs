@@ -11,13 +11,13 @@
 //! paper's factor), `k_D = 0`, Gaussian window 20 control steps (the
 //! paper's), delay search up to 0.5 s; stop at an absolute MSE of
 //! [`AFFETTO_TOLERANCE_PCT2`], after 3 rollouts without 1 % progress, or
-//! at 50; memory H = 50, λ = 1e-3, μ = 1, the duration on a log scale
-//! (`τ̂ = 2 ln(T / 1.6 s) / ln(26.6 / 1.6) − 1`; the paper's linear input is
-//! `--linear-input`): durations 16× apart differ in their dynamics by their
-//! ratio, and linearly the 1.6–3 s tasks, whose θ differ most, share a
-//! tenth of the axis. Chosen on fig9 seeds 1, 2, 3, 4, 7 (3 × 30): n = 30 at
-//! 0.125–0.173 × zero feed-forward against 0.248–0.277 linear; held out,
-//! seeds 11–15: 0.19–0.28 against 0.28–0.36 (docs/ilc.md).
+//! at 50; memory H = 50, λ = 1e-4, μ = 1, the duration as two inputs,
+//! ln T and 1/T, each onto [−1, 1] ([`AxisScale::LogReciprocal`]; the
+//! paper's linear input is `--linear-input`, the previous log input
+//! `--duration-input log --ridge 1e-3`): the feed-forward a task needs goes
+//! with powers of 1/T, and the 1.6 s test tasks lie where uniform sampling
+//! of T leaves one training task in 30. Chosen by `experiment memory` and
+//! fig9 on tuning seeds 1, 2, 3, 4, 7 only (`docs/memory.md`).
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -38,15 +38,18 @@ use crate::stop::StopRule;
 /// Absolute MSE tolerance of the Affetto skill, %².
 pub const AFFETTO_TOLERANCE_PCT2: f64 = 0.05;
 
+/// The memory's ridge λ on Affetto (module doc).
+pub const AFFETTO_RIDGE: f64 = 1e-4;
+
 /// The Affetto skill's learner settings, with the memory seeded by `seed`.
 #[must_use]
 pub fn affetto_spec(seed: u64) -> SkillSpec {
     SkillSpec {
         name: "affetto".into(),
         dof: 6,
-        // The duration on a log scale (module doc).
+        // The duration as ln T and 1/T (module doc).
         space: AffettoRobot::task_space()
-            .with_scale("duration_s", AxisScale::Log)
+            .with_scale("duration_s", AxisScale::LogReciprocal)
             .unwrap_or_else(|e| unreachable!("the duration is positive: {e}")),
         dmp: DmpConfig {
             k_s: 400.0,
@@ -71,6 +74,7 @@ pub fn affetto_spec(seed: u64) -> SkillSpec {
         },
         memory: MemoryConfig {
             seed,
+            ridge: AFFETTO_RIDGE,
             ..MemoryConfig::default()
         },
         // The delay probe's task: shape #50 at the shortest duration (a bump

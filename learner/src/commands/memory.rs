@@ -1,0 +1,134 @@
+//! `skillmem-learner experiment memory` ([`skillmem_learner::experiment::memory_cv`]).
+
+use std::path::PathBuf;
+
+use skillmem_learner::experiment::memory_cv::{self, Candidate, DataKey, DurationFeature};
+use skillmem_learner::experiment::{fig7::FIG7, fig9::FIG9};
+use skillmem_robots::kind::PlantKind;
+use skillmem_robots::plant::affetto::AffettoModel;
+
+use super::ilc::LawArg;
+
+/// The memory's representation by cross-validation on converged samples.
+///
+/// Converges (ILC from zero, the oracle's settings) every training task a
+/// bootstrap figure draws for the given seeds, and the test set; caches them
+/// in DIR/dataset.json; fits every candidate memory (the grid of --input ×
+/// --hidden × --ridge × --weight-scale × --centre) on each seed and
+/// repetition's samples and plays its prediction on the test set. Writes
+/// DIR/memory.csv (input,hidden,ridge,weight_scale,centre,set,test_mse,
+/// oracle_mse,zero_ffwd_mse) and DIR/memory.md (candidates by score). Run it
+/// on tuning seeds only.
+#[derive(clap::Args, Clone, Debug)]
+pub struct MemoryArgs {
+    /// The plant: arm2 or affetto.
+    #[arg(long)]
+    plant: PlantKind,
+    /// affetto: the simulated arm's pneumatics [default: smooth].
+    #[arg(long)]
+    model: Option<AffettoModel>,
+    /// Master seeds (tuning seeds: 1, 2, 3, 4, 7).
+    #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,7")]
+    seeds: Vec<u64>,
+    /// Repetitions per seed.
+    #[arg(long, default_value_t = 3)]
+    reps: usize,
+    /// Samples per repetition [default: the figure's, fig7 15, fig9 30].
+    #[arg(long)]
+    samples: Option<usize>,
+    /// The ILC law that converges the samples [default: the skill's].
+    #[arg(long)]
+    law: Option<LawArg>,
+    /// The duration's input features to try: linear, log, reciprocal
+    /// (Affetto; arm2 has no duration, its inputs stay linear).
+    #[arg(long, value_delimiter = ',', default_value = "linear,log,reciprocal")]
+    input: Vec<DurationFeature>,
+    /// Hidden units H to try.
+    #[arg(long, value_delimiter = ',', default_value = "25,50,100,200")]
+    hidden: Vec<usize>,
+    /// Ridges λ to try.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "1e-6,1e-4,1e-3,1e-2,1e-1"
+    )]
+    ridge: Vec<f64>,
+    /// Scales of the input weights and biases to try (the paper's: 1).
+    #[arg(long, value_delimiter = ',', default_value = "1,3")]
+    weight_scale: Vec<f64>,
+    /// Centre θ on the training mean: false (the paper's), true, or both.
+    #[arg(long, value_delimiter = ',', default_value = "false,true")]
+    centre: Vec<bool>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Output directory [default: out/memory].
+    #[arg(long, default_value = "out/memory")]
+    out: PathBuf,
+}
+
+impl MemoryArgs {
+    /// Runs the cross-validation.
+    pub fn run(self) -> anyhow::Result<()> {
+        let figure = match self.plant {
+            PlantKind::Arm2 => &FIG7,
+            PlantKind::Affetto => &FIG9,
+            other => anyhow::bail!("--plant is arm2 or affetto (in process), not {other}"),
+        };
+        let (skill, what, runners) = super::PlantRunner::factory(self.plant, self.model)?;
+        let threads = self
+            .threads
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));
+        let law = self.law.map(LawArg::law);
+        let key = DataKey {
+            skill: skill.name.into(),
+            plant: what,
+            seeds: self.seeds.clone(),
+            reps: self.reps,
+            samples: self.samples.unwrap_or(figure.samples),
+            law: format!("{:?}", law.unwrap_or((skill.spec)(0).ilc.law)),
+        };
+        let say = |m: &str| eprintln!("memory: {m}");
+        let data = memory_cv::dataset(
+            figure,
+            key,
+            law,
+            runners.as_ref(),
+            threads,
+            &self.out.join("dataset.json"),
+            &say,
+        )?;
+        let mut candidates = Vec::new();
+        let inputs = if figure.skill.name == "affetto" {
+            self.input.clone()
+        } else {
+            vec![DurationFeature::Linear]
+        };
+        for &input in &inputs {
+            for &hidden in &self.hidden {
+                for &ridge in &self.ridge {
+                    for &weight_scale in &self.weight_scale {
+                        for &centre in &self.centre {
+                            candidates.push(Candidate {
+                                input,
+                                hidden,
+                                ridge,
+                                weight_scale,
+                                centre,
+                            });
+                        }
+                    }
+                }
+            }
+        }
+        say(&format!(
+            "{} candidates × {} sets (+ pooled)",
+            candidates.len(),
+            data.sets.len()
+        ));
+        let scores = memory_cv::score(figure, &data, &candidates, runners.as_ref(), threads, &say)?;
+        let md = memory_cv::write(&data, &scores, &self.out)?;
+        println!("{md}");
+        Ok(())
+    }
+}
