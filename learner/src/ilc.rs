@@ -32,6 +32,17 @@ pub struct IlcGains {
     pub kd: Vec<f64>,
 }
 
+impl IlcGains {
+    /// Every gain times `factor`.
+    #[must_use]
+    pub fn scaled(&self, factor: f64) -> Self {
+        Self {
+            kp: self.kp.iter().map(|g| g * factor).collect(),
+            kd: self.kd.iter().map(|g| g * factor).collect(),
+        }
+    }
+}
+
 /// Preallocated buffers for ILC updates of one signal shape.
 #[derive(Clone, Debug)]
 pub struct IlcStep {

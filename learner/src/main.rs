@@ -294,6 +294,9 @@ struct BootstrapArgs {
     /// The memory's ridge λ [default: the skill's].
     #[arg(long)]
     ridge: Option<f64>,
+    /// Scales the skill's ILC gains k_P, k_D (training and oracle) [default: 1].
+    #[arg(long)]
+    ilc_gain_scale: Option<f64>,
     /// fig9: the simulated Affetto's pneumatics, smooth or flow [default: smooth].
     #[arg(long)]
     model: Option<skillmem_robots::plant::affetto::AffettoModel>,
@@ -447,6 +450,9 @@ enum Experiment {
         /// A 2 × 2 grid instead of 5 × 6.
         #[arg(long)]
         quick: bool,
+        /// The simulated arm's pneumatics, smooth or flow [default: smooth].
+        #[arg(long)]
+        model: Option<skillmem_robots::plant::affetto::AffettoModel>,
     },
 }
 
@@ -880,6 +886,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             out,
             threads,
             quick,
+            model,
         }) => {
             check_plant("fig8b", PlantKind::Affetto, plant)?;
             let windows = given_or(windows, quick, &[5, 10, 20, 40, 80], &[10, 20]);
@@ -897,6 +904,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                 task: Task(vec![(shape - 1) as f64 / 99.0, duration]),
                 windows,
                 factors,
+                model: model.unwrap_or_default(),
             };
             let threads = threads
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));
@@ -1031,6 +1039,7 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         duration_input,
         hidden,
         ridge,
+        ilc_gain_scale,
         model,
         edges,
         port,
@@ -1105,6 +1114,7 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         duration_scale: duration_input,
         hidden,
         ridge,
+        ilc_gain_scale,
     };
     let start = Instant::now();
     eprintln!(

@@ -9,6 +9,7 @@
 
 use serde::{Deserialize, Serialize};
 use skillmem_shared::dmp::{DmpConfig, MapCache, Theta};
+use skillmem_shared::rollout::RolloutRecord;
 use skillmem_shared::task::{Task, TaskSpace};
 use thiserror::Error;
 
@@ -181,12 +182,17 @@ impl Skill {
             && self.state.delays.prior().is_none()
     }
 
-    /// The delay probe ([`DelayMethod::Probe`]): on the probe task, a rollout
-    /// with zero feed-forward, then one with a bump of the middle basis
-    /// function on every joint ([`PROBE_HEIGHT`]), [`PROBE_REPEATS`] times;
-    /// the delay is [`pulse_delay`] between the averages and becomes the
-    /// skill's delay for every task. The rollouts are not part of any task's
-    /// count.
+    /// The delay probe ([`DelayMethod::Probe`]): on the probe task, a
+    /// warm-up rollout with zero feed-forward (not used), then
+    /// [`PROBE_REPEATS`] pairs of a rollout with zero feed-forward and one
+    /// with a bump of the middle basis function on every joint
+    /// ([`PROBE_HEIGHT`]), in the order zero, bump, bump, zero, …; the delay
+    /// is [`pulse_delay`] between the two averages and becomes the skill's
+    /// delay for every task. The rollouts are not part of any task's count.
+    /// Without the warm-up the flow model's probe read 0 ms on a fresh plant
+    /// (its first rollout after rest differs from the next by more than the
+    /// bump's response); with it, 333 ms, as after a test set
+    /// (`docs/plant.md`).
     pub fn probe_delay<R: RolloutRunner + ?Sized>(
         &mut self,
         runner: &mut R,
@@ -222,20 +228,38 @@ impl Skill {
         for j in 0..spec.dof {
             bump.of_dof_mut(j)[k] = PROBE_HEIGHT * spec.dmp.k_s;
         }
-        // Average PROBE_REPEATS rollouts of each: every rollout has its own
-        // transport delay, whose effect on a moving task averages out while
-        // the bump's response adds up.
-        let mut a = runner.rollout(&task, &zero)?;
-        let mut b = runner.rollout(&task, &bump)?;
-        for _ in 1..PROBE_REPEATS {
-            let (a2, b2) = (runner.rollout(&task, &zero)?, runner.rollout(&task, &bump)?);
-            for (x, y) in a.q.as_mut_slice().iter_mut().zip(a2.q.as_slice()) {
-                *x += y;
-            }
-            for (x, y) in b.q.as_mut_slice().iter_mut().zip(b2.q.as_slice()) {
-                *x += y;
+        // A warm-up rollout first, not used: a plant's first rollout after
+        // rest (integrators, regulator play, stiction) differs from the next
+        // ones by more than the bump's response on the flow model. Then
+        // PROBE_REPEATS rollouts of each, averaged, in the order zero, bump,
+        // bump, zero, … so that a drift from rollout to rollout cancels;
+        // every rollout has its own transport delay, whose effect on a moving
+        // task averages out while the bump's response adds up.
+        runner.rollout(&task, &zero)?;
+        let mut a: Option<RolloutRecord> = None;
+        let mut b: Option<RolloutRecord> = None;
+        for i in 0..PROBE_REPEATS {
+            let order = if i % 2 == 0 {
+                [false, true]
+            } else {
+                [true, false]
+            };
+            for bumped in order {
+                let r = runner.rollout(&task, if bumped { &bump } else { &zero })?;
+                let sum = if bumped { &mut b } else { &mut a };
+                match sum {
+                    Some(s) => {
+                        for (x, y) in s.q.as_mut_slice().iter_mut().zip(r.q.as_slice()) {
+                            *x += y;
+                        }
+                    }
+                    None => *sum = Some(r),
+                }
             }
         }
+        let (Some(mut a), Some(mut b)) = (a, b) else {
+            return Ok(None);
+        };
         let w = 1.0 / PROBE_REPEATS as f64;
         a.q.as_mut_slice().iter_mut().for_each(|x| *x *= w);
         b.q.as_mut_slice().iter_mut().for_each(|x| *x *= w);

@@ -237,10 +237,31 @@ fn the_lifted_law_brings_the_short_affetto_tasks_down_within_ten_rollouts() {
         let mut runner = make();
         let task = Task(vec![ShapeFamily::shape_of_index(shape), 1.6]);
         let law = IlcLaw::Lifted(LiftedGains::default());
-        let out = ilc::run(&AFFETTO, runner.as_mut(), &task, Some(10), Some(law)).expect("runs");
+        let out =
+            ilc::run(&AFFETTO, runner.as_mut(), &task, Some(10), Some(law), None).expect("runs");
         let ratio = out.best_mse() / out.mse[0];
         eprintln!("lifted ILC, #{shape} at 1.6 s: {ratio:.4} × first in 10 rollouts");
         assert_eq!(out.rollouts(), 10);
         assert!(ratio <= 0.02, "#{shape}: {ratio}");
+    }
+}
+
+/// The skill's delay probe on a fresh flow plant reads the pulse response's
+/// peak (333 ms here; 0 ms before the probe's warm-up rollout, when the
+/// plant's first rollout after rest was compared with the next ones), and
+/// the same probe on the smooth model its 300 ms.
+#[test]
+fn the_delay_probe_reads_the_pulse_response_on_a_fresh_plant_of_either_model() {
+    use skillmem_robots::plant::affetto::AffettoModel;
+    let spec = affetto_spec(0);
+    for (model, range) in [
+        (AffettoModel::Flow, 0.25..=0.4),
+        (AffettoModel::Smooth, 0.25..=0.35),
+    ] {
+        let mut runner = LocalRunner::new(AffettoRobot::of_model(model), spec.dmp.clone());
+        let d = Skill::measure_probe(&spec, &mut runner)
+            .expect("runs")
+            .expect("a response peak");
+        assert!(range.contains(&d.seconds), "{model}: {} s", d.seconds);
     }
 }

@@ -57,6 +57,9 @@ pub struct IlcArgs {
     /// impulse response fitted on the task's rollouts) [default: the skill's].
     #[arg(long)]
     law: Option<LawArg>,
+    /// Scales the skill's ILC gains k_P, k_D [default: 1].
+    #[arg(long)]
+    ilc_gain_scale: Option<f64>,
     /// lifted: the fraction of the model's step taken.
     #[arg(long, default_value_t = LiftedGains::default().gain)]
     lifted_gain: f64,
@@ -113,7 +116,14 @@ impl IlcArgs {
                 ..LiftedGains::default()
             }),
         });
-        let outcome = ilc::run(skill, runner.as_mut(), &task, self.rollouts, law)?;
+        let outcome = ilc::run(
+            skill,
+            runner.as_mut(),
+            &task,
+            self.rollouts,
+            law,
+            self.ilc_gain_scale,
+        )?;
         let summary = ilc::write(skill, &what, &task, &outcome, &self.out)?;
         println!("{summary}");
         eprintln!("wrote {}", self.out.join("ilc.csv").display());

@@ -39,6 +39,9 @@ pub struct MemoryArgs {
     /// The ILC law that converges the samples [default: the skill's].
     #[arg(long)]
     law: Option<LawArg>,
+    /// Scales the skill's ILC gains k_P, k_D for the oracle runs [default: 1].
+    #[arg(long, default_value_t = 1.0)]
+    ilc_gain_scale: f64,
     /// The duration's input features to try: linear, log, reciprocal
     /// (Affetto; arm2 has no duration, its inputs stay linear).
     #[arg(long, value_delimiter = ',', default_value = "linear,log,reciprocal")]
@@ -87,6 +90,7 @@ impl MemoryArgs {
             reps: self.reps,
             samples: self.samples.unwrap_or(figure.samples),
             law: format!("{:?}", law.unwrap_or((skill.spec)(0).ilc.law)),
+            gain_scale: self.ilc_gain_scale,
         };
         let say = |m: &str| eprintln!("memory: {m}");
         let data = memory_cv::dataset(
@@ -127,7 +131,8 @@ impl MemoryArgs {
             data.sets.len()
         ));
         let scores = memory_cv::score(figure, &data, &candidates, runners.as_ref(), threads, &say)?;
-        let md = memory_cv::write(&data, &scores, &self.out)?;
+        let replayed = memory_cv::replay_oracle(&data, runners.as_ref(), 3)?;
+        let md = memory_cv::write(&data, &scores, replayed, &self.out)?;
         println!("{md}");
         Ok(())
     }

@@ -91,6 +91,8 @@ pub struct BootstrapConfig {
     pub hidden: Option<usize>,
     /// Overrides the memory's ridge λ when set.
     pub ridge: Option<f64>,
+    /// Scales the skill's ILC gains (training and oracle) when set.
+    pub ilc_gain_scale: Option<f64>,
 }
 
 impl BootstrapConfig {
@@ -108,6 +110,7 @@ impl BootstrapConfig {
             duration_scale: None,
             hidden: None,
             ridge: None,
+            ilc_gain_scale: None,
         }
     }
 }
@@ -178,6 +181,9 @@ pub fn run_rep(
     if let Some(law) = config.law {
         spec.ilc.law = law;
     }
+    if let Some(f) = config.ilc_gain_scale {
+        spec.ilc.gains = spec.ilc.gains.scaled(f);
+    }
     if let Some((patience, min_gain)) = config.stall {
         spec.ilc.stop.patience = patience;
         spec.ilc.stop.min_gain = min_gain;
@@ -245,13 +251,21 @@ pub fn task_order(rep_seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(rep_seed ^ 0x5EED_7A5C)
 }
 
-/// The skill's settings for an oracle run: `law` (or the skill's), no
-/// tolerance, the stall rule, at most [`ORACLE_MAX_ROLLOUTS`].
+/// The skill's settings for an oracle run: `law` (or the skill's), its
+/// gains times `gain_scale`, no tolerance, the stall rule, at most
+/// [`ORACLE_MAX_ROLLOUTS`].
 #[must_use]
-pub fn oracle_spec(figure: &Figure, law: Option<IlcLaw>) -> crate::skill::SkillSpec {
+pub fn oracle_spec(
+    figure: &Figure,
+    law: Option<IlcLaw>,
+    gain_scale: Option<f64>,
+) -> crate::skill::SkillSpec {
     let mut spec = (figure.skill.spec)(0);
     if let Some(law) = law {
         spec.ilc.law = law;
+    }
+    if let Some(f) = gain_scale {
+        spec.ilc.gains = spec.ilc.gains.scaled(f);
     }
     spec.ilc.stop.tolerance_mse = 0.0;
     spec.ilc.stop.max_rollouts = ORACLE_MAX_ROLLOUTS;
@@ -269,7 +283,7 @@ pub fn oracle(
     test: &[Task],
     runners: &RunnerFactory<'_>,
 ) -> anyhow::Result<Vec<f64>> {
-    let spec = oracle_spec(figure, config.law);
+    let spec = oracle_spec(figure, config.law, config.ilc_gain_scale);
     let mut runner = runners();
     test.iter()
         .map(|task| {

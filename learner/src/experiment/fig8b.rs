@@ -21,6 +21,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Context;
+use skillmem_robots::plant::affetto::AffettoModel;
 use skillmem_robots::robot::affetto::AffettoRobot;
 use skillmem_shared::task::Task;
 
@@ -41,6 +42,8 @@ pub struct Fig8bConfig {
     pub windows: Vec<usize>,
     /// Gain factors (× [`BASE_GAIN_KPA_PER_PCT`]).
     pub factors: Vec<f64>,
+    /// The simulated arm's pneumatics (with its PIDF gains).
+    pub model: AffettoModel,
 }
 
 /// One cell's result.
@@ -68,7 +71,7 @@ pub fn run(
 ) -> anyhow::Result<(f64, Vec<Cell>)> {
     // One delay for the whole grid: the skill's probe.
     let spec = affetto_spec(0);
-    let mut probe_runner = LocalRunner::new(AffettoRobot::default(), spec.dmp.clone());
+    let mut probe_runner = LocalRunner::new(AffettoRobot::of_model(config.model), spec.dmp.clone());
     let mut probe = Skill::new(spec.clone())?;
     let delay = probe
         .probe_delay(&mut probe_runner)?
@@ -88,7 +91,8 @@ pub fn run(
             spec.ilc.window = window;
             spec.ilc.gains.kp = vec![factor * BASE_GAIN_KPA_PER_PCT; spec.dof];
             spec.ilc.fixed_delay_s = Some(delay.seconds);
-            let mut runner = LocalRunner::new(AffettoRobot::default(), spec.dmp.clone());
+            let mut runner =
+                LocalRunner::new(AffettoRobot::of_model(config.model), spec.dmp.clone());
             let mut skill = Skill::new(spec)?;
             let out = skill.optimize(&mut runner, &config.task)?;
             Ok(Cell {

@@ -23,17 +23,25 @@ use crate::skill::Skill;
 use crate::skills::SkillDef;
 
 /// Runs ILC alone on `task`; `rollouts` fixes the count (stop rule off),
-/// `law` replaces the skill's update law.
+/// `law` replaces the skill's update law, `gain_scale` scales its gains.
 pub fn run(
     skill: &SkillDef,
     runner: &mut dyn RolloutRunner,
     task: &Task,
     rollouts: Option<usize>,
     law: Option<IlcLaw>,
+    gain_scale: Option<f64>,
 ) -> anyhow::Result<IlcOutcome> {
     let mut spec = (skill.spec)(0);
     if let Some(law) = law {
         spec.ilc.law = law;
+    }
+    if let Some(f) = gain_scale {
+        anyhow::ensure!(
+            f > 0.0 && f.is_finite(),
+            "--ilc-gain-scale must be positive, not {f}"
+        );
+        spec.ilc.gains = spec.ilc.gains.scaled(f);
     }
     if let Some(n) = rollouts {
         anyhow::ensure!(n >= 1, "--rollouts must be at least 1");

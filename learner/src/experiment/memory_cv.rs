@@ -65,6 +65,8 @@ pub struct DataKey {
     pub samples: usize,
     /// The ILC law, in words.
     pub law: String,
+    /// The factor on the skill's ILC gains (1: the skill's).
+    pub gain_scale: f64,
 }
 
 /// The cross-validation data.
@@ -102,10 +104,11 @@ fn mean(x: impl Iterator<Item = f64>) -> f64 {
 fn converge(
     figure: &Figure,
     law: Option<IlcLaw>,
+    gain_scale: f64,
     runner: &mut dyn crate::runner::RolloutRunner,
     task: &Task,
 ) -> anyhow::Result<Converged> {
-    let mut skill = Skill::new(bootstrap::oracle_spec(figure, law))?;
+    let mut skill = Skill::new(bootstrap::oracle_spec(figure, law, Some(gain_scale)))?;
     let out = skill
         .optimize(runner, task)
         .with_context(|| format!("oracle of {:?}", task.0))?;
@@ -161,7 +164,7 @@ pub fn dataset(
         threads,
         &|i| {
             let mut runner = runners();
-            converge(figure, law, runner.as_mut(), &all[i])
+            converge(figure, law, key.gain_scale, runner.as_mut(), &all[i])
         },
         &|_| {
             let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
@@ -465,8 +468,34 @@ fn candidate_cols(c: Option<&Candidate>) -> String {
     }
 }
 
+/// The oracle's own θ* played `times` more times on each test task: the
+/// mean MSE of one rollout of them. On a plant whose rollouts scatter, the
+/// oracle's MSE (the best of its rollouts) lies below what its θ* gives
+/// when played again, and a prediction played once is measured against
+/// that lucky minimum.
+pub fn replay_oracle(
+    data: &Dataset,
+    runners: &RunnerFactory<'_>,
+    times: usize,
+) -> anyhow::Result<f64> {
+    let mut runner = runners();
+    let mut all = Vec::new();
+    for _ in 0..times {
+        for c in &data.test {
+            all.push(runner.rollout(&c.task, &c.theta)?.mse());
+        }
+    }
+    Ok(mean(all.into_iter()))
+}
+
 /// Writes `DIR/memory.csv` and `DIR/memory.md`; returns the summary.
-pub fn write(data: &Dataset, scores: &[Score], dir: &Path) -> anyhow::Result<String> {
+/// `replayed` is [`replay_oracle`]'s mean.
+pub fn write(
+    data: &Dataset,
+    scores: &[Score],
+    replayed: f64,
+    dir: &Path,
+) -> anyhow::Result<String> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let oracle = data.oracle_mse();
     let zero = data.zero_mse();
@@ -517,8 +546,10 @@ pub fn write(data: &Dataset, scores: &[Score], dir: &Path) -> anyhow::Result<Str
     let mut md = format!(
         "# The memory's representation by cross-validation\n\n\
          {} skill, {}; seeds {:?} × {} repetitions × {} samples, each sample and test task \
-         converged by the oracle ({} law). Test set: oracle {:.4e}, zero feed-forward {:.4e} \
+         converged by the oracle ({} law, the skill's ILC gains × {}). Test set: oracle {:.4e}, zero feed-forward {:.4e} \
          ({:.4} × zero).\n\n\
+         The oracle's θ* played again (3 rollouts per test task): {:.4e} = {:.2} × the oracle \
+         (the oracle's MSE is the best of its rollouts).\n\n\
          Score: the mean over the sets of the test MSE of a memory fitted on the set's samples, \
          over the oracle; `pooled`: fitted on all {} samples at once.\n\n\
          | input | H | λ | a | centred | / oracle | / zero | pooled / oracle |\n|---|---|---|---|---|---|---|---|\n",
@@ -528,9 +559,12 @@ pub fn write(data: &Dataset, scores: &[Score], dir: &Path) -> anyhow::Result<Str
         k.reps,
         k.samples,
         k.law,
+        k.gain_scale,
         oracle,
         zero,
         oracle / zero,
+        replayed,
+        replayed / oracle,
         data.sets.iter().map(|s| s.2.len()).sum::<usize>(),
     );
     for (key, sets, pooled) in &rows {
