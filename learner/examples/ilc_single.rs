@@ -32,7 +32,7 @@ fn main() -> anyhow::Result<()> {
     let mut maps = MapCache::new(spec.dmp.clone());
     let task = Task(vec![ShapeFamily::shape_of_index(index), load]);
     let theta0 = Theta::zeros(spec.dof, spec.dmp.params_per_dof());
-    let out = optimize(&mut runner, &task, theta0, &spec.ilc, &mut maps, None)?;
+    let out = optimize(&mut runner, &task, theta0, &spec.ilc, &mut maps, None, None)?;
     let zero = out.mse[0];
     println!(
         "shape #{index}, load {load} kg: delay {} steps ({:.0} ms, {:?}), zero-ffwd MSE {zero:.3e} rad², gain halvings {}",

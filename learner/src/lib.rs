@@ -18,6 +18,7 @@ pub mod delay;
 pub mod demo;
 pub mod experiment;
 pub mod filter;
+pub mod floor;
 pub mod hostile;
 pub mod ilc;
 pub mod lifted;

@@ -274,10 +274,10 @@ struct BootstrapArgs {
     #[arg(long)]
     law: Option<commands::ilc::LawArg>,
     /// The stop rule's stall rule: stop after this many rollouts without
-    /// --min-gain progress of the best MSE [default: the skill's, 3].
+    /// --min-gain progress of the best MSE [default: the skill's, arm2 2, Affetto 3].
     #[arg(long)]
     patience: Option<usize>,
-    /// The stall rule's relative progress that counts [default: the skill's, 0.01].
+    /// The stall rule's relative progress that counts [default: the skill's, arm2 0.03, Affetto 0.01].
     #[arg(long)]
     min_gain: Option<f64>,
     /// The paper's memory: every task axis scaled linearly into [−1, 1],
@@ -297,6 +297,16 @@ struct BootstrapArgs {
     /// Scales the skill's ILC gains k_P, k_D (training and oracle) [default: 1].
     #[arg(long)]
     ilc_gain_scale: Option<f64>,
+    /// The stop rule's floor rule: stop a training task once its best MSE is
+    /// within (1 + M) × the least MSE ILC reached on its 3 nearest
+    /// consolidated tasks [default: the skill's, off].
+    #[arg(long, value_name = "M")]
+    floor_margin: Option<f64>,
+    /// The stop rule before issue 15: 3 rollouts without 1 % progress, no
+    /// floor rule (arm2's default is 2 without 3 % and a floor margin of 0.25);
+    /// --patience, --min-gain and --floor-margin apply after it.
+    #[arg(long)]
+    legacy_stop: bool,
     /// fig9: the simulated Affetto's pneumatics, smooth or flow [default: smooth].
     #[arg(long)]
     model: Option<skillmem_robots::plant::affetto::AffettoModel>,
@@ -1040,6 +1050,8 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         hidden,
         ridge,
         ilc_gain_scale,
+        floor_margin,
+        legacy_stop,
         model,
         edges,
         port,
@@ -1115,6 +1127,8 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         hidden,
         ridge,
         ilc_gain_scale,
+        floor_margin,
+        legacy_stop,
     };
     let start = Instant::now();
     eprintln!(

@@ -114,7 +114,8 @@ impl IlcOutcome {
 /// Runs ILC on `task` from `theta0` until the stop rule fires.
 ///
 /// `maps` holds the DMP maps used to re-encode updates; `prior` is the
-/// skill's delay from earlier tasks, if any.
+/// skill's delay from earlier tasks, if any; `floor` the task's expected
+/// floor for the stop rule's floor rule ([`crate::floor`]), if known.
 pub fn optimize<R: RolloutRunner + ?Sized>(
     runner: &mut R,
     task: &Task,
@@ -122,6 +123,7 @@ pub fn optimize<R: RolloutRunner + ?Sized>(
     config: &IlcConfig,
     maps: &mut MapCache,
     prior: Option<DelayEstimate>,
+    floor: Option<f64>,
 ) -> Result<IlcOutcome, IlcError> {
     let first = runner.rollout(task, &theta0)?;
     let period = first.q.period_s();
@@ -145,7 +147,7 @@ pub fn optimize<R: RolloutRunner + ?Sized>(
             DelaySource::TrackingLag,
         )
     });
-    let mut tracker = StopTracker::new(config.stop);
+    let mut tracker = StopTracker::with_floor(config.stop, floor);
     let mut mse = vec![first.mse()];
     tracker.observe(mse[0]);
     let mut step = IlcStep::new(config.window);

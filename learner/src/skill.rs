@@ -44,6 +44,17 @@ pub struct SkillSpec {
     pub probe_task: Option<Task>,
 }
 
+/// Where an ILC run on a task starts ([`Skill::begin_task`]).
+#[derive(Clone, Debug)]
+pub struct TaskStart {
+    /// θ₀ = PS(τ).
+    pub theta0: Theta,
+    /// The skill's delay prior.
+    pub prior: Option<DelayEstimate>,
+    /// The task's expected floor ([`crate::floor`]), when the stop rule uses one.
+    pub floor: Option<f64>,
+}
+
 /// Feed-forward bumps of a delay probe.
 const PROBE_REPEATS: usize = 8;
 /// Height of a probe bump's basis weight in the feed-forward's units
@@ -123,6 +134,7 @@ impl Skill {
             state: State {
                 memory,
                 delays: DelayHistory::default(),
+                floors: crate::floor::FloorHistory::default(),
             },
             store: None,
             spec,
@@ -280,14 +292,15 @@ impl Skill {
         if self.needs_probe() {
             self.probe_delay(runner)?;
         }
-        let theta0 = self.state.memory.predict(task)?;
+        let start = self.begin_task(task)?;
         let outcome = optimize(
             runner,
             task,
-            theta0,
+            start.theta0,
             &self.spec.ilc,
             &mut self.maps,
-            self.state.delays.prior(),
+            start.prior,
+            start.floor,
         )?;
         Ok(outcome)
     }
@@ -303,9 +316,25 @@ impl Skill {
     }
 
     /// What an ILC run on `task` needs from the skill, for running it without
-    /// holding the skill (several edges at once): θ₀ = PS(τ) and the delay prior.
-    pub fn begin_task(&self, task: &Task) -> Result<(Theta, Option<DelayEstimate>), SkillError> {
-        Ok((self.state.memory.predict(task)?, self.state.delays.prior()))
+    /// holding the skill (several edges at once): θ₀ = PS(τ), the delay
+    /// prior and, with the stop rule's floor rule on, the task's floor.
+    pub fn begin_task(&self, task: &Task) -> Result<TaskStart, SkillError> {
+        let floor = match self.spec.ilc.stop.floor_margin {
+            Some(_) => self.state.floors.estimate(
+                &self
+                    .state
+                    .memory
+                    .space()
+                    .scale(task)
+                    .map_err(MemoryError::from)?,
+            ),
+            None => None,
+        };
+        Ok(TaskStart {
+            theta0: self.state.memory.predict(task)?,
+            prior: self.state.delays.prior(),
+            floor,
+        })
     }
 
     /// Consolidates the outcome of an ILC run on `task` (see [`Skill::begin_task`])

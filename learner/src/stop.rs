@@ -5,7 +5,12 @@
 //!    tolerance (joint units², e.g. rad² for arm2);
 //! 2. **stalled** — the best MSE has not improved by more than `min_gain`
 //!    (1 %) over `patience` (3) consecutive rollouts;
-//! 3. **cap** — `max_rollouts` (50) rollouts ran.
+//! 3. **cap** — `max_rollouts` (50) rollouts ran;
+//! 4. **floor** (when `floor_margin` is set and the skill knows the task's
+//!    expected floor, [`crate::floor`]) — the best MSE is within
+//!    `(1 + floor_margin) ×` the least MSE ILC reached on the task's nearest
+//!    consolidated neighbours: another rollout is not expected to buy more
+//!    than what neighbouring tasks converged to.
 //!
 //! The count includes the first rollout, the one with θ₀ = PS(τ). The
 //! tolerance is what makes bootstrapping visible: with the relative rule alone
@@ -26,6 +31,9 @@ pub struct StopRule {
     pub patience: usize,
     /// Most rollouts per task, the first included (50).
     pub max_rollouts: usize,
+    /// The floor rule's margin (module doc); `None`: off.
+    #[serde(default)]
+    pub floor_margin: Option<f64>,
 }
 
 /// Why an ILC run stopped.
@@ -37,12 +45,15 @@ pub enum StopReason {
     Stalled,
     /// `max_rollouts` ran.
     Cap,
+    /// The best MSE reached the neighbours' floor within the margin.
+    Floor,
 }
 
 /// Tracks the best MSE over the rollouts of one task.
 #[derive(Clone, Debug)]
 pub struct StopTracker {
     rule: StopRule,
+    floor: Option<f64>,
     best: f64,
     rollouts: usize,
     since_progress: usize,
@@ -52,8 +63,16 @@ impl StopTracker {
     /// A tracker before the first rollout.
     #[must_use]
     pub fn new(rule: StopRule) -> Self {
+        Self::with_floor(rule, None)
+    }
+
+    /// A tracker before the first rollout of a task whose expected floor
+    /// is `floor` (used when the rule has a `floor_margin`).
+    #[must_use]
+    pub fn with_floor(rule: StopRule, floor: Option<f64>) -> Self {
         Self {
             rule,
+            floor,
             best: f64::INFINITY,
             rollouts: 0,
             since_progress: 0,
@@ -78,8 +97,14 @@ impl StopTracker {
     /// Why to stop now, if at all.
     #[must_use]
     pub fn verdict(&self) -> Option<StopReason> {
+        let at_floor = match (self.rule.floor_margin, self.floor) {
+            (Some(m), Some(f)) => self.best <= (1.0 + m) * f,
+            _ => false,
+        };
         if self.best <= self.rule.tolerance_mse {
             Some(StopReason::Tolerance)
+        } else if at_floor {
+            Some(StopReason::Floor)
         } else if self.rollouts >= self.rule.max_rollouts {
             Some(StopReason::Cap)
         } else if self.since_progress >= self.rule.patience {
@@ -111,6 +136,7 @@ mod tests {
         min_gain: 0.01,
         patience: 3,
         max_rollouts: 10,
+        floor_margin: None,
     };
 
     #[test]
@@ -134,5 +160,31 @@ mod tests {
             t.observe(0.5f64.powi(i) + 0.01);
         }
         assert_eq!(t.verdict(), Some(StopReason::Cap));
+    }
+
+    #[test]
+    fn the_floor_rule_stops_within_the_margin_of_the_neighbours_floor() {
+        let rule = StopRule {
+            floor_margin: Some(0.25),
+            ..RULE
+        };
+        // Within 25 % of a floor of 0.4 on the first rollout: stop at once.
+        let mut t = StopTracker::with_floor(rule, Some(0.4));
+        t.observe(0.49);
+        assert_eq!(t.verdict(), Some(StopReason::Floor));
+        // Above it: go on until the best gets there.
+        let mut t = StopTracker::with_floor(rule, Some(0.4));
+        t.observe(1.0);
+        assert_eq!(t.verdict(), None);
+        t.observe(0.51);
+        assert_eq!(t.verdict(), None);
+        t.observe(0.5);
+        assert_eq!(t.verdict(), Some(StopReason::Floor));
+        // No floor known, or the rule off: the other rules alone.
+        for (rule, floor) in [(rule, None), (RULE, Some(0.4))] {
+            let mut t = StopTracker::with_floor(rule, floor);
+            t.observe(0.41);
+            assert_eq!(t.verdict(), None);
+        }
     }
 }

@@ -97,6 +97,7 @@ fn ilc_cancels_the_error_of_a_delayed_linear_plant_and_finds_its_delay() {
                 min_gain: 0.01,
                 patience: 3,
                 max_rollouts: 40,
+                floor_margin: None,
             },
             IlcLaw::default(),
         );
@@ -107,6 +108,7 @@ fn ilc_cancels_the_error_of_a_delayed_linear_plant_and_finds_its_delay() {
             Theta::zeros(2, 22),
             &config,
             &mut maps,
+            None,
             None,
         )
         .expect("runs");
@@ -148,6 +150,7 @@ fn the_lifted_law_converges_faster_than_the_pd_law_on_a_delayed_linear_plant() {
                 min_gain: 0.01,
                 patience: usize::MAX,
                 max_rollouts: 6,
+                floor_margin: None,
             },
             law,
         );
@@ -158,6 +161,7 @@ fn the_lifted_law_converges_faster_than_the_pd_law_on_a_delayed_linear_plant() {
             Theta::zeros(2, 22),
             &config,
             &mut maps,
+            None,
             None,
         )
         .expect("runs")

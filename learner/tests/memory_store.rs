@@ -35,6 +35,7 @@ fn fresh(seed: u64) -> State {
     State {
         memory: skill.memory().clone(),
         delays: Default::default(),
+        floors: Default::default(),
     }
 }
 

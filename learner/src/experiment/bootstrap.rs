@@ -93,6 +93,11 @@ pub struct BootstrapConfig {
     pub ridge: Option<f64>,
     /// Scales the skill's ILC gains (training and oracle) when set.
     pub ilc_gain_scale: Option<f64>,
+    /// Sets the stop rule's floor margin (training tasks) when set.
+    pub floor_margin: Option<f64>,
+    /// The stop rule before issue 15 (training tasks): 3 rollouts without
+    /// 1 % progress, no floor rule; before the other overrides.
+    pub legacy_stop: bool,
 }
 
 impl BootstrapConfig {
@@ -111,6 +116,8 @@ impl BootstrapConfig {
             hidden: None,
             ridge: None,
             ilc_gain_scale: None,
+            floor_margin: None,
+            legacy_stop: false,
         }
     }
 }
@@ -184,6 +191,14 @@ pub fn run_rep(
     if let Some(f) = config.ilc_gain_scale {
         spec.ilc.gains = spec.ilc.gains.scaled(f);
     }
+    if config.legacy_stop {
+        spec.ilc.stop.patience = ORACLE_PATIENCE;
+        spec.ilc.stop.min_gain = ORACLE_MIN_GAIN;
+        spec.ilc.stop.floor_margin = None;
+    }
+    if let Some(m) = config.floor_margin {
+        spec.ilc.stop.floor_margin = Some(m);
+    }
     if let Some((patience, min_gain)) = config.stall {
         spec.ilc.stop.patience = patience;
         spec.ilc.stop.min_gain = min_gain;
@@ -251,8 +266,15 @@ pub fn task_order(rep_seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(rep_seed ^ 0x5EED_7A5C)
 }
 
+/// The oracle's stall rule: 3 rollouts without 1 % progress of the best,
+/// whatever the skill's stop rule (a looser one would raise the reference).
+pub const ORACLE_PATIENCE: usize = 3;
+/// The oracle's stall rule's progress that counts.
+pub const ORACLE_MIN_GAIN: f64 = 0.01;
+
 /// The skill's settings for an oracle run: `law` (or the skill's), its
-/// gains times `gain_scale`, no tolerance, the stall rule, at most
+/// gains times `gain_scale`, no tolerance, the stall rule
+/// [`ORACLE_PATIENCE`] × [`ORACLE_MIN_GAIN`], no floor rule, at most
 /// [`ORACLE_MAX_ROLLOUTS`].
 #[must_use]
 pub fn oracle_spec(
@@ -268,6 +290,9 @@ pub fn oracle_spec(
         spec.ilc.gains = spec.ilc.gains.scaled(f);
     }
     spec.ilc.stop.tolerance_mse = 0.0;
+    spec.ilc.stop.patience = ORACLE_PATIENCE;
+    spec.ilc.stop.min_gain = ORACLE_MIN_GAIN;
+    spec.ilc.stop.floor_margin = None;
     spec.ilc.stop.max_rollouts = ORACLE_MAX_ROLLOUTS;
     spec
 }

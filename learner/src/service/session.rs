@@ -190,28 +190,35 @@ fn run(
                             return Ok(());
                         };
                         let (tag, task) = taken.task().clone();
-                        let (theta0, prior) = lock(service.skill()).begin_task(&task)?;
-                        let outcome =
-                            match optimize(runner.as_mut(), &task, theta0, ilc, &mut maps, prior) {
-                                Ok(o) => o,
-                                // Its edge is gone or silent: the task goes
-                                // back to the queue for another edge, this
-                                // worker ends.
-                                Err(e) if RemoteError::is_edge_unavailable(&e) => {
-                                    let why = chain(&e);
-                                    tracing::warn!(
-                                        "edge {edge} lost during task {:?} ({why}): re-queued",
-                                        task.0
-                                    );
-                                    lock(given_back).push(format!("{edge}: {why}"));
-                                    taken.give_back();
-                                    return Ok(());
-                                }
-                                Err(e) => {
-                                    return Err(anyhow::Error::new(e)
-                                        .context(format!("training task {:?} on {edge}", task.0)))
-                                }
-                            };
+                        let start = lock(service.skill()).begin_task(&task)?;
+                        let outcome = match optimize(
+                            runner.as_mut(),
+                            &task,
+                            start.theta0,
+                            ilc,
+                            &mut maps,
+                            start.prior,
+                            start.floor,
+                        ) {
+                            Ok(o) => o,
+                            // Its edge is gone or silent: the task goes
+                            // back to the queue for another edge, this
+                            // worker ends.
+                            Err(e) if RemoteError::is_edge_unavailable(&e) => {
+                                let why = chain(&e);
+                                tracing::warn!(
+                                    "edge {edge} lost during task {:?} ({why}): re-queued",
+                                    task.0
+                                );
+                                lock(given_back).push(format!("{edge}: {why}"));
+                                taken.give_back();
+                                return Ok(());
+                            }
+                            Err(e) => {
+                                return Err(anyhow::Error::new(e)
+                                    .context(format!("training task {:?} on {edge}", task.0)))
+                            }
+                        };
                         let (report, snapshot) = {
                             let mut s = lock(service.skill());
                             let report = s.finish_session_task(&task, &outcome, tag)?;

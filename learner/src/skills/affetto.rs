@@ -69,6 +69,7 @@ pub fn affetto_spec(seed: u64) -> SkillSpec {
                 min_gain: 0.01,
                 patience: 3,
                 max_rollouts: 50,
+                floor_margin: None,
             },
             law: IlcLaw::default(),
         },

@@ -9,8 +9,12 @@
 //! (≈ k_D/k_P steps) overshoots it and cost up to 20× on the heavy
 //! figure-eight; Gaussian window 15 control steps (300 ms), delay search up
 //! to 0.5 s; stop at an absolute MSE tolerance ([`ARM2_TOLERANCE_RAD2`]),
-//! after 3 rollouts without 1 % progress, or at 50; skill memory H = 50,
-//! λ = 1e-3, μ = 1.
+//! within 25 % of the least MSE ILC reached on the task's 3 nearest
+//! consolidated tasks (the floor rule, [`crate::floor`]), after 2 rollouts
+//! without 3 % progress, or at 50 (before issue 15: 3 rollouts without 1 %,
+//! no floor rule — `--legacy-stop`; chosen on fig7 seeds 1, 2, 3, 4, 7:
+//! ~1.2 rollouts fewer per late task, n = 10 unchanged, converged MSEs
+//! within 3 %, `docs/ilc.md`); skill memory H = 50, λ = 1e-3, μ = 1.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -55,9 +59,10 @@ pub fn arm2_spec(seed: u64) -> SkillSpec {
             delay_method: DelayMethod::CrossCorrelation,
             stop: StopRule {
                 tolerance_mse: ARM2_TOLERANCE_RAD2,
-                min_gain: 0.01,
-                patience: 3,
+                min_gain: 0.03,
+                patience: 2,
                 max_rollouts: 50,
+                floor_margin: Some(0.25),
             },
             law: IlcLaw::default(),
         },

@@ -39,6 +39,7 @@ pub use journal::{Entry, Sample, SessionTag};
 use snapshot::Snapshot;
 
 use crate::delay::DelayHistory;
+use crate::floor::FloorHistory;
 use crate::skill_memory::{MemoryConfig, MemoryError, SkillMemory};
 
 /// Samples between snapshots.
@@ -174,6 +175,8 @@ pub struct State {
     pub memory: SkillMemory,
     /// The delay history.
     pub delays: DelayHistory,
+    /// The consolidated samples' best MSEs, for the stop rule's floor.
+    pub floors: FloorHistory,
 }
 
 /// Applies one entry to a state: the one code path of both a live change and
@@ -188,6 +191,10 @@ pub fn apply(state: &mut State, entry: &Entry) -> Result<(), MemoryError> {
             // Consolidate first: a refused sample leaves the delays as they were.
             state.memory.consolidate(&s.task, &s.theta)?;
             state.delays.record(s.delay);
+            // Consolidated, so τ is in the memory's space.
+            if let Ok(x) = state.memory.space().scale(&s.task) {
+                state.floors.record(x, s.best_mse);
+            }
         }
     }
     Ok(())
@@ -327,6 +334,7 @@ fn recover(dir: &Path, fresh: State) -> Result<Recovered, StoreError> {
                 State {
                     memory: s.memory,
                     delays: s.delays,
+                    floors: s.floors,
                 },
                 usize::try_from(s.records).unwrap_or(usize::MAX),
             )
@@ -486,6 +494,7 @@ impl MemoryStore {
                 records: self.journal.entries(),
                 memory: state.memory.clone(),
                 delays: state.delays.clone(),
+                floors: state.floors.clone(),
             },
         )?;
         self.since_snapshot = 0;
@@ -569,5 +578,6 @@ pub fn fresh_state(meta: &Meta) -> Result<State, StoreError> {
     Ok(State {
         memory,
         delays: DelayHistory::default(),
+        floors: FloorHistory::default(),
     })
 }

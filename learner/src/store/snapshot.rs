@@ -4,11 +4,12 @@
 //! File layout (`DIR/snapshot-<records, 20 digits>.bin`):
 //!
 //! ```text
-//! "SKS2" ‖ crc32(payload) (u32 LE) ‖ len (u64 LE) ‖ payload = bincode(Snapshot)
+//! "SKS3" ‖ crc32(payload) (u32 LE) ‖ len (u64 LE) ‖ payload = bincode(Snapshot)
 //! ```
 //!
-//! (SKS2 since task axes carry their scale; an SKS1 snapshot is skipped as
-//! not this format, and the journal replays its entries instead.)
+//! (SKS2 since task axes carry their scale, SKS3 since a snapshot holds the
+//! floors of [`crate::floor`]; an older snapshot is skipped as not this
+//! format, and the journal replays its entries instead.)
 //!
 //! A snapshot is written to `*.tmp`, flushed, renamed over its final name and
 //! the directory flushed: a crash leaves either the old set of snapshots or
@@ -25,9 +26,10 @@ use serde::{Deserialize, Serialize};
 
 use super::{sync_dir, StoreError};
 use crate::delay::DelayHistory;
+use crate::floor::FloorHistory;
 use crate::skill_memory::SkillMemory;
 
-const MAGIC: &[u8; 4] = b"SKS2";
+const MAGIC: &[u8; 4] = b"SKS3";
 const HEADER: usize = 16;
 /// Snapshots kept on disk.
 pub const KEEP: usize = 2;
@@ -41,6 +43,8 @@ pub struct Snapshot {
     pub memory: SkillMemory,
     /// The skill's delay history.
     pub delays: DelayHistory,
+    /// The consolidated samples' best MSEs.
+    pub floors: FloorHistory,
 }
 
 fn name(records: u64) -> String {
