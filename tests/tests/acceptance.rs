@@ -20,7 +20,8 @@ use skillmem_robots::robot::shapes::ShapeFamily;
 use skillmem_shared::task::Task;
 
 /// fig7 on seeds never used to choose a setting (the delay method, gains,
-/// window and tolerance were chosen on seeds 1 and 7): n = 10 ≤ 0.02 × zero,
+/// window, tolerance and stop rule were chosen on seeds 1–4 and 7): n = 10 ≤
+/// 0.02 × zero and ≤ 1.5 × the oracle (issue 15; 1.45, 1.48, 1.48 here),
 /// rollouts n = 11..15 ≤ 0.5 × n = 1..3 (issue 9), with the brief's PID law.
 #[test]
 fn fig7_shows_the_bootstrapping_effect_on_held_out_seeds() {
@@ -38,6 +39,11 @@ fn fig7_shows_the_bootstrapping_effect_on_held_out_seeds() {
             means[10].0 <= 0.02 * zero,
             "seed {seed}, n = 10: {:.4} × zero",
             means[10].0 / zero
+        );
+        assert!(
+            means[10].0 <= 1.5 * result.oracle_mse(),
+            "seed {seed}, n = 10: {:.3} × the oracle",
+            means[10].0 / result.oracle_mse()
         );
         let early = bootstrap::mean_rollouts(&result, 1, 3);
         let late = bootstrap::mean_rollouts(&result, 11, 15);
@@ -82,10 +88,11 @@ fn pid_alone_misses_shape_50_by_28_mm_at_1_kg() {
     assert!(tip >= 0.028, "tip RMS {tip} m");
 }
 
-/// Issue 8's figures: fig9 at 2 repetitions × 20 samples, seed 1.
+/// Issue 8's figures: fig9 at 2 repetitions × 20 samples, on the held-out
+/// seed 11 (n = 20 at 0.133 × zero, rollouts 4.17 → 2.30 here).
 #[test]
 fn fig9_shows_the_bootstrapping_effect_on_affetto() {
-    let config = BootstrapConfig::new(2, 20, 1);
+    let config = BootstrapConfig::new(2, 20, 11);
     let result = bootstrap::run(&FIG9, &config, 2, &|_| {}).expect("experiment runs");
     let means = bootstrap::means(&result);
     let zero = result.zero_ffwd_mse;
@@ -237,8 +244,17 @@ fn the_lifted_law_brings_the_short_affetto_tasks_down_within_ten_rollouts() {
         let mut runner = make();
         let task = Task(vec![ShapeFamily::shape_of_index(shape), 1.6]);
         let law = IlcLaw::Lifted(LiftedGains::default());
-        let out =
-            ilc::run(&AFFETTO, runner.as_mut(), &task, Some(10), Some(law), None).expect("runs");
+        let out = ilc::run(
+            &AFFETTO,
+            runner.as_mut(),
+            &task,
+            &ilc::IlcOptions {
+                rollouts: Some(10),
+                law: Some(law),
+                ..ilc::IlcOptions::default()
+            },
+        )
+        .expect("runs");
         let ratio = out.best_mse() / out.mse[0];
         eprintln!("lifted ILC, #{shape} at 1.6 s: {ratio:.4} × first in 10 rollouts");
         assert_eq!(out.rollouts(), 10);

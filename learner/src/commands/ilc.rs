@@ -60,6 +60,17 @@ pub struct IlcArgs {
     /// Scales the skill's ILC gains k_P, k_D [default: 1].
     #[arg(long)]
     ilc_gain_scale: Option<f64>,
+    /// k_D = F × k_P (after --ilc-gain-scale) [default: the skill's k_D, 0].
+    #[arg(long, value_name = "F")]
+    kd_factor: Option<f64>,
+    /// The Gaussian window of the error filter, control steps [default: the
+    /// skill's, arm2 15, Affetto 20].
+    #[arg(long)]
+    window: Option<usize>,
+    /// A fixed delay, ms, instead of the skill's estimate (arm2: per task;
+    /// Affetto: its probe).
+    #[arg(long, value_name = "MS")]
+    delay_ms: Option<f64>,
     /// lifted: the fraction of the model's step taken.
     #[arg(long, default_value_t = LiftedGains::default().gain)]
     lifted_gain: f64,
@@ -116,14 +127,15 @@ impl IlcArgs {
                 ..LiftedGains::default()
             }),
         });
-        let outcome = ilc::run(
-            skill,
-            runner.as_mut(),
-            &task,
-            self.rollouts,
+        let options = ilc::IlcOptions {
+            rollouts: self.rollouts,
             law,
-            self.ilc_gain_scale,
-        )?;
+            gain_scale: self.ilc_gain_scale,
+            kd_factor: self.kd_factor,
+            window: self.window,
+            fixed_delay_s: self.delay_ms.map(|ms| ms * 1e-3),
+        };
+        let outcome = ilc::run(skill, runner.as_mut(), &task, &options)?;
         let summary = ilc::write(skill, &what, &task, &outcome, &self.out)?;
         println!("{summary}");
         eprintln!("wrote {}", self.out.join("ilc.csv").display());

@@ -22,31 +22,66 @@ use crate::runner::RolloutRunner;
 use crate::skill::Skill;
 use crate::skills::SkillDef;
 
-/// Runs ILC alone on `task`; `rollouts` fixes the count (stop rule off),
-/// `law` replaces the skill's update law, `gain_scale` scales its gains.
+/// What an ILC-alone run changes in the skill's ILC settings.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct IlcOptions {
+    /// Exactly this many rollouts, the stop rule off.
+    pub rollouts: Option<usize>,
+    /// The update law instead of the skill's.
+    pub law: Option<IlcLaw>,
+    /// A factor on the skill's gains k_P, k_D.
+    pub gain_scale: Option<f64>,
+    /// k_D = this × k_P (after `gain_scale`).
+    pub kd_factor: Option<f64>,
+    /// The Gaussian window, control steps.
+    pub window: Option<usize>,
+    /// A fixed delay, s, instead of the skill's estimate.
+    pub fixed_delay_s: Option<f64>,
+}
+
+/// Runs ILC alone on `task` with the skill's settings changed by `options`.
 pub fn run(
     skill: &SkillDef,
     runner: &mut dyn RolloutRunner,
     task: &Task,
-    rollouts: Option<usize>,
-    law: Option<IlcLaw>,
-    gain_scale: Option<f64>,
+    options: &IlcOptions,
 ) -> anyhow::Result<IlcOutcome> {
     let mut spec = (skill.spec)(0);
-    if let Some(law) = law {
+    if let Some(law) = options.law {
         spec.ilc.law = law;
     }
-    if let Some(f) = gain_scale {
+    if let Some(f) = options.gain_scale {
         anyhow::ensure!(
             f > 0.0 && f.is_finite(),
             "--ilc-gain-scale must be positive, not {f}"
         );
         spec.ilc.gains = spec.ilc.gains.scaled(f);
     }
-    if let Some(n) = rollouts {
+    if let Some(f) = options.kd_factor {
+        anyhow::ensure!(
+            f >= 0.0 && f.is_finite(),
+            "--kd-factor must be ≥ 0, not {f}"
+        );
+        spec.ilc.gains.kd = spec.ilc.gains.kp.iter().map(|k| k * f).collect();
+    }
+    if let Some(w) = options.window {
+        anyhow::ensure!(w >= 1, "--window must be at least 1 control step");
+        spec.ilc.window = w;
+    }
+    if let Some(d) = options.fixed_delay_s {
+        anyhow::ensure!(
+            (0.0..=spec.ilc.max_delay_s).contains(&d),
+            "--delay-ms must lie in 0..={} ms, not {}",
+            spec.ilc.max_delay_s * 1e3,
+            d * 1e3
+        );
+        spec.ilc.fixed_delay_s = Some(d);
+    }
+    if let Some(n) = options.rollouts {
         anyhow::ensure!(n >= 1, "--rollouts must be at least 1");
         spec.ilc.stop.tolerance_mse = 0.0;
         spec.ilc.stop.patience = usize::MAX;
+        spec.ilc.stop.floor_margin = None;
         spec.ilc.stop.max_rollouts = n;
     }
     spec.space.validate(task).with_context(|| {
