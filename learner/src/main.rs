@@ -1175,6 +1175,25 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         }),
         None => bootstrap::in_process(figure, &settings),
     };
+    // The oracle: cached in the output folder for these settings.
+    let oracle_key = format!(
+        "{} oracle: law {:?}, ILC gains × {:?}, Affetto model {:?}, derivative {:?}, {edges} edges, {} rollouts",
+        figure.name,
+        config.law.unwrap_or((skill.spec)(0).ilc.law),
+        config.ilc_gain_scale.unwrap_or(1.0),
+        settings.affetto_model,
+        settings.derivative,
+        bootstrap::ORACLE_MAX_ROLLOUTS
+    );
+    let oracle = bootstrap::oracle_cached(
+        figure,
+        &config,
+        &(skill.test_set)(),
+        factory.as_ref(),
+        &out.join("oracle.json"),
+        &oracle_key,
+        &|m| eprintln!("{}: {m}", figure.name),
+    )?;
     let bar = task_bar((reps * samples) as u64, "training tasks");
     let result = bootstrap::run_with(
         figure,
@@ -1196,7 +1215,10 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
             });
         },
         &|| bar.inc(1),
-        recorder.as_ref(),
+        bootstrap::RunWith {
+            recorder: recorder.as_ref(),
+            oracle: Some(oracle),
+        },
     )?;
     bar.finish_and_clear();
     if let Some(r) = recorder {

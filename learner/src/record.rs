@@ -453,7 +453,10 @@ mod tests {
             factory.as_ref(),
             &|_| {},
             &|| {},
-            Some(&recorder),
+            crate::experiment::bootstrap::RunWith {
+                recorder: Some(&recorder),
+                oracle: None,
+            },
         )
         .expect("runs");
         let summary = recorder.finish().expect("finishes");

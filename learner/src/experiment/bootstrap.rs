@@ -15,11 +15,14 @@
 //!    included), then the test set is run again.
 //!
 //! 3. the **oracle**: on each test task, the skill's ILC alone from zero
-//!    feed-forward with a fresh memory, run to convergence (no tolerance;
-//!    the stall rule or 50 rollouts end it): the best MSE ILC reaches on
-//!    that very task, what a perfect memory could at most give as θ₀.
-//!    `oracle_mse` is its mean over the test set (one plant, the same for
-//!    every repetition).
+//!    feed-forward with a fresh memory, run to convergence: all
+//!    [`ORACLE_MAX_ROLLOUTS`] rollouts (no tolerance, no stall rule — on
+//!    arm2's #25 at 2 kg the stall rule stopped it at rollout 8, 7.8× above
+//!    what rollout 50 reaches): the best MSE ILC reaches on that very task,
+//!    what a perfect memory could at most give as θ₀. `oracle_mse` is its
+//!    mean over the test set (one plant, the same for every repetition).
+//!    [`oracle_cached`] keeps it in the output folder (`oracle.json`) for
+//!    the settings that made it.
 //!
 //! Outputs in the `--out` directory, for a figure named `F`:
 //! * `F.csv` — `rep,n,test_mse,zero_ffwd_mse,rollouts,oracle_mse`, one row
@@ -192,8 +195,8 @@ pub fn run_rep(
         spec.ilc.gains = spec.ilc.gains.scaled(f);
     }
     if config.legacy_stop {
-        spec.ilc.stop.patience = ORACLE_PATIENCE;
-        spec.ilc.stop.min_gain = ORACLE_MIN_GAIN;
+        spec.ilc.stop.patience = LEGACY_PATIENCE;
+        spec.ilc.stop.min_gain = LEGACY_MIN_GAIN;
         spec.ilc.stop.floor_margin = None;
     }
     if let Some(m) = config.floor_margin {
@@ -266,16 +269,15 @@ pub fn task_order(rep_seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(rep_seed ^ 0x5EED_7A5C)
 }
 
-/// The oracle's stall rule: 3 rollouts without 1 % progress of the best,
-/// whatever the skill's stop rule (a looser one would raise the reference).
-pub const ORACLE_PATIENCE: usize = 3;
-/// The oracle's stall rule's progress that counts.
-pub const ORACLE_MIN_GAIN: f64 = 0.01;
+/// The stall rule before issue 15 (`--legacy-stop`): 3 rollouts without
+/// 1 % progress of the best.
+pub const LEGACY_PATIENCE: usize = 3;
+/// The legacy stall rule's progress that counts.
+pub const LEGACY_MIN_GAIN: f64 = 0.01;
 
 /// The skill's settings for an oracle run: `law` (or the skill's), its
-/// gains times `gain_scale`, no tolerance, the stall rule
-/// [`ORACLE_PATIENCE`] × [`ORACLE_MIN_GAIN`], no floor rule, at most
-/// [`ORACLE_MAX_ROLLOUTS`].
+/// gains times `gain_scale`, no tolerance, no floor rule, exactly
+/// [`ORACLE_MAX_ROLLOUTS`] rollouts (no stall rule).
 #[must_use]
 pub fn oracle_spec(
     figure: &Figure,
@@ -290,11 +292,58 @@ pub fn oracle_spec(
         spec.ilc.gains = spec.ilc.gains.scaled(f);
     }
     spec.ilc.stop.tolerance_mse = 0.0;
-    spec.ilc.stop.patience = ORACLE_PATIENCE;
-    spec.ilc.stop.min_gain = ORACLE_MIN_GAIN;
+    spec.ilc.stop.patience = usize::MAX;
     spec.ilc.stop.floor_margin = None;
     spec.ilc.stop.max_rollouts = ORACLE_MAX_ROLLOUTS;
     spec
+}
+
+/// An oracle cached on disk: the settings that made it, the test set and
+/// the MSE per test task.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+struct OracleCache {
+    key: String,
+    test: Vec<Task>,
+    oracle: Vec<f64>,
+}
+
+/// [`oracle`], read from `path` when it was made with the same `key` (the
+/// settings of the plant and the ILC, in words) and test set, else run and
+/// written there. A file that does not parse or was made otherwise is
+/// replaced; `notice` hears which.
+pub fn oracle_cached(
+    figure: &Figure,
+    config: &BootstrapConfig,
+    test: &[Task],
+    runners: &RunnerFactory<'_>,
+    path: &Path,
+    key: &str,
+    notice: &dyn Fn(&str),
+) -> anyhow::Result<Vec<f64>> {
+    if let Ok(text) = std::fs::read_to_string(path) {
+        match serde_json::from_str::<OracleCache>(&text) {
+            Ok(c) if c.key == key && c.test == test => {
+                notice(&format!("oracle read from {}", path.display()));
+                return Ok(c.oracle);
+            }
+            _ => notice(&format!(
+                "{} was made with other settings: running the oracle",
+                path.display()
+            )),
+        }
+    }
+    let oracle = oracle(figure, config, test, runners)?;
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    let cache = OracleCache {
+        key: key.to_string(),
+        test: test.to_vec(),
+        oracle: oracle.clone(),
+    };
+    std::fs::write(path, serde_json::to_string_pretty(&cache)?)
+        .with_context(|| format!("writing {}", path.display()))?;
+    Ok(oracle)
 }
 
 /// Most rollouts of an oracle run.
@@ -372,14 +421,23 @@ pub fn run(
         in_process(figure, &PlantSettings::default()).as_ref(),
         progress,
         &|| {},
-        None,
+        RunWith::default(),
     )
+}
+
+/// What [`run_with`] can be given beside the runners.
+#[derive(Default)]
+pub struct RunWith<'a> {
+    /// Every rollout and every task's outcome go into its MCAP file.
+    pub recorder: Option<&'a Recorder>,
+    /// An oracle computed before ([`oracle_cached`]); else it is run.
+    pub oracle: Option<Vec<f64>>,
 }
 
 /// Runs every repetition with runners from `runners`, `threads` at a time;
 /// `progress` is called as each repetition ends, `on_task` as each training
-/// task is consolidated (for a progress bar); with a `recorder`, every
-/// rollout and every task's outcome go into its MCAP file.
+/// task is consolidated (for a progress bar); `with` the recorder and the
+/// oracle, if any.
 pub fn run_with(
     figure: &Figure,
     config: &BootstrapConfig,
@@ -387,11 +445,15 @@ pub fn run_with(
     runners: &RunnerFactory<'_>,
     progress: &(dyn Fn(&RepResult) + Sync),
     on_task: &(dyn Fn() + Sync),
-    recorder: Option<&Recorder>,
+    with: RunWith<'_>,
 ) -> anyhow::Result<BootstrapResult> {
+    let RunWith { recorder, oracle } = with;
     let test = (figure.skill.test_set)();
     let zero = zero_ffwd_mse(figure, &test, runners, recorder)?;
-    let oracle = oracle(figure, config, &test, runners)?;
+    let oracle = match oracle {
+        Some(o) => o,
+        None => self::oracle(figure, config, &test, runners)?,
+    };
     let reps = super::pool::run_all(
         config.reps,
         threads,
@@ -680,5 +742,50 @@ mod band_tests {
         let h = confidence_95(&[1.0, 2.0, 3.0, 4.0, 5.0]).expect("n ≥ 2");
         assert!((h - 2.776 * (2.5f64 / 5.0).sqrt()).abs() < 1e-12, "{h}");
         assert!(confidence_95(&[1.0]).is_none());
+    }
+}
+
+#[cfg(test)]
+mod oracle_tests {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    use super::*;
+    use crate::experiment::fig7::FIG7;
+
+    /// The cache answers for the key and test set that made it, and only
+    /// for them; the oracle runs every one of its rollouts.
+    #[test]
+    fn the_oracle_is_run_once_per_settings_and_read_back() {
+        let dir = std::env::temp_dir().join(format!("skillmem-oracle-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let path = dir.join("oracle.json");
+        let test = vec![Task(vec![0.5, 1.0])];
+        let made = AtomicUsize::new(0);
+        let inner = in_process(&FIG7, &PlantSettings::default());
+        let runners = || {
+            made.fetch_add(1, Ordering::Relaxed);
+            inner()
+        };
+        let config = BootstrapConfig::new(1, 1, 11);
+        let first =
+            oracle_cached(&FIG7, &config, &test, &runners, &path, "a", &|_| {}).expect("runs");
+        assert_eq!(made.load(Ordering::Relaxed), 1);
+        let again =
+            oracle_cached(&FIG7, &config, &test, &runners, &path, "a", &|_| {}).expect("reads");
+        assert_eq!((again, made.load(Ordering::Relaxed)), (first.clone(), 1));
+        oracle_cached(&FIG7, &config, &test, &runners, &path, "b", &|_| {}).expect("runs");
+        assert_eq!(made.load(Ordering::Relaxed), 2, "another key runs it again");
+        // 50 rollouts from zero: below what the stall rule stopped at.
+        let mut spec = oracle_spec(&FIG7, None, None);
+        spec.ilc.stop.patience = LEGACY_PATIENCE;
+        let mut skill = Skill::new(spec).expect("valid");
+        let stalled = skill.optimize(inner().as_mut(), &test[0]).expect("runs");
+        assert!(
+            first[0] <= stalled.best_mse(),
+            "{} vs {}",
+            first[0],
+            stalled.best_mse()
+        );
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -3,8 +3,10 @@
 //!
 //! **Data.** For each tuning seed and repetition, the training tasks a
 //! bootstrap figure would draw ([`bootstrap::rep_seed`], [`bootstrap::task_order`]),
-//! each with its oracle θ* (ILC from zero feed-forward to convergence,
-//! [`bootstrap::oracle_spec`]); and the test set's oracle θ* and MSE. The
+//! each with its θ* (ILC from zero feed-forward with the oracle's settings,
+//! [`bootstrap::oracle_spec`], but ended by the stall rule of 3 rollouts
+//! without 1 %, as when `docs/memory.md` was measured); and the test set's
+//! θ* and MSE. The
 //! data are cached in `DIR/dataset.json` for the settings that made them,
 //! so a new grid reuses them.
 //!
@@ -108,7 +110,12 @@ fn converge(
     runner: &mut dyn crate::runner::RolloutRunner,
     task: &Task,
 ) -> anyhow::Result<Converged> {
-    let mut skill = Skill::new(bootstrap::oracle_spec(figure, law, Some(gain_scale)))?;
+    // The oracle's settings with the stall rule before issue 15 (3 × 1 %):
+    // the samples of docs/memory.md; 50 rollouts each would triple the data's cost.
+    let mut spec = bootstrap::oracle_spec(figure, law, Some(gain_scale));
+    spec.ilc.stop.patience = bootstrap::LEGACY_PATIENCE;
+    spec.ilc.stop.min_gain = bootstrap::LEGACY_MIN_GAIN;
+    let mut skill = Skill::new(spec)?;
     let out = skill
         .optimize(runner, task)
         .with_context(|| format!("oracle of {:?}", task.0))?;
