@@ -299,7 +299,7 @@ struct BootstrapArgs {
     ilc_gain_scale: Option<f64>,
     /// The stop rule's floor rule: stop a training task once its best MSE is
     /// within (1 + M) × the least MSE ILC reached on its 3 nearest
-    /// consolidated tasks [default: the skill's, off].
+    /// consolidated tasks [default: the skill's, arm2 0.25, Affetto off].
     #[arg(long, value_name = "M")]
     floor_margin: Option<f64>,
     /// The stop rule before issue 15: 3 rollouts without 1 % progress, no
@@ -1069,6 +1069,18 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         (reps.unwrap_or(10), samples.unwrap_or(figure.samples))
     };
     anyhow::ensure!(reps > 0, "--reps must be at least 1");
+    if let Some(f) = ilc_gain_scale {
+        anyhow::ensure!(
+            f > 0.0 && f.is_finite(),
+            "--ilc-gain-scale must be positive, not {f}"
+        );
+    }
+    if let Some(m) = floor_margin {
+        anyhow::ensure!(
+            m >= 0.0 && m.is_finite(),
+            "--floor-margin must be ≥ 0, not {m}"
+        );
+    }
     anyhow::ensure!(
         derivative.is_none() || skill.plant == PlantKind::Arm2,
         "--derivative sets arm2's PID; {} runs on {}",
@@ -1139,7 +1151,7 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
     let remote = if edges > 0 {
         let node = Arc::new(Node::open(&ZenohConfig::loopback(port, &[]))?);
         let link = EdgeLink::new(node, NodeId::new(skill.name)?, Duration::from_secs(60))?;
-        let program = match edge_bin {
+        let program = match edge_bin.clone() {
             Some(p) => EdgeProgram::skillmem_edge(p),
             None => EdgeProgram::this_executable()?,
         }
@@ -1176,14 +1188,19 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         None => bootstrap::in_process(figure, &settings),
     };
     // The oracle: cached in the output folder for these settings.
+    // The key names every setting the oracle runs with: the skill's whole
+    // oracle spec (law, gains, window, DMP, delay method, probe), the plant's
+    // model and PID law, the edges and this build's version.
     let oracle_key = format!(
-        "{} oracle: law {:?}, ILC gains × {:?}, Affetto model {:?}, derivative {:?}, {edges} edges, {} rollouts",
+        "{} oracle v1 ({}): {:?}; Affetto model {:?}, derivative {:?}, {edges} edges{}",
         figure.name,
-        config.law.unwrap_or((skill.spec)(0).ilc.law),
-        config.ilc_gain_scale.unwrap_or(1.0),
+        env!("CARGO_PKG_VERSION"),
+        bootstrap::oracle_spec(figure, config.law, config.ilc_gain_scale),
         settings.affetto_model,
         settings.derivative,
-        bootstrap::ORACLE_MAX_ROLLOUTS
+        edge_bin
+            .as_ref()
+            .map_or(String::new(), |p| format!(" ({})", p.display())),
     );
     let oracle = bootstrap::oracle_cached(
         figure,

@@ -132,9 +132,14 @@ impl ElmModel {
         }
         let input = &self.input;
         // The same axes and bounds; each axis' scale is the memory's own
-        // representation (linear or log), which the model carries.
+        // representation (linear, log or log-reciprocal), which the model
+        // carries — and must suit its bounds (a log of 0 would make every
+        // prediction fail; a decoded space skips `TaskSpace::new`'s check).
         if !input.space().same_axes(expected.space) {
             return shape("another task space".into());
+        }
+        if let Err(e) = crate::task::TaskSpace::new(input.space().axes().to_vec()) {
+            return shape(format!("its task space: {e}"));
         }
         let hidden = input.hidden();
         if hidden == 0 || hidden > MAX_HIDDEN {
@@ -241,6 +246,16 @@ mod tests {
             Ok(()),
             "a log axis over the same bounds"
         );
+        // A decoded space skips `TaskSpace::new`: a log-reciprocal scale on
+        // an axis that reaches 0 is refused by the check itself.
+        let bad: TaskSpace = serde_json::from_str(
+            r#"{"axes":[{"name":"shape","low":0.0,"high":1.0,"scale":"log-reciprocal"},
+                        {"name":"load_kg","low":0.0,"high":2.0}]}"#,
+        )
+        .expect("decodes");
+        let mut m = model();
+        m.input = ElmInput::new(bad, 50, 7);
+        assert_eq!(reason(m), "shape", "1/0 on the shape axis");
     }
 
     proptest! {

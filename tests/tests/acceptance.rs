@@ -285,3 +285,27 @@ fn the_delay_probe_reads_the_pulse_response_on_a_fresh_plant_of_either_model() {
         assert!(range.contains(&d.seconds), "{model}: {} s", d.seconds);
     }
 }
+
+/// The floor rule on arm2: after three consolidations of one task, the same
+/// task starts from PS(τ) within 25 % of what ILC reached there and stops
+/// after its first rollout, on the floor rule.
+#[test]
+fn a_task_that_starts_at_its_neighbours_floor_stops_after_one_rollout() {
+    use skillmem_learner::stop::StopReason;
+    let spec = arm2_spec(3);
+    assert_eq!(spec.ilc.stop.floor_margin, Some(0.25));
+    let mut runner = LocalRunner::new(Arm2Robot::default(), spec.dmp.clone());
+    let mut skill = Skill::new(spec).expect("valid spec");
+    let task = Task(vec![ShapeFamily::shape_of_index(50), 1.0]);
+    let mut reports = Vec::new();
+    for _ in 0..4 {
+        reports.push(skill.train(&mut runner, &task).expect("runs"));
+    }
+    assert!(reports[0].rollouts > 3, "{:?}", reports[0]);
+    let last = &reports[3];
+    assert_eq!(
+        (last.reason, last.rollouts),
+        (StopReason::Floor, 1),
+        "{reports:?}"
+    );
+}

@@ -775,7 +775,8 @@ mod oracle_tests {
         assert_eq!((again, made.load(Ordering::Relaxed)), (first.clone(), 1));
         oracle_cached(&FIG7, &config, &test, &runners, &path, "b", &|_| {}).expect("runs");
         assert_eq!(made.load(Ordering::Relaxed), 2, "another key runs it again");
-        // 50 rollouts from zero: below what the stall rule stopped at.
+        // 50 rollouts from zero reach below where the stall rule stops
+        // (#50 at 1 kg: rollout 11, 1.63e-5 against 1.53e-5 at 50).
         let mut spec = oracle_spec(&FIG7, None, None);
         spec.ilc.stop.patience = LEGACY_PATIENCE;
         let mut skill = Skill::new(spec).expect("valid");
