@@ -248,30 +248,20 @@ impl Skill {
         // every rollout has its own transport delay, whose effect on a moving
         // task averages out while the bump's response adds up.
         runner.rollout(&task, &zero)?;
-        let mut a: Option<RolloutRecord> = None;
-        let mut b: Option<RolloutRecord> = None;
-        for i in 0..PROBE_REPEATS {
-            let order = if i % 2 == 0 {
-                [false, true]
-            } else {
-                [true, false]
-            };
-            for bumped in order {
+        let add = |sum: &mut RolloutRecord, r: &RolloutRecord| {
+            for (x, y) in sum.q.as_mut_slice().iter_mut().zip(r.q.as_slice()) {
+                *x += y;
+            }
+        };
+        let mut a = runner.rollout(&task, &zero)?;
+        let mut b = runner.rollout(&task, &bump)?;
+        for i in 1..PROBE_REPEATS {
+            let bump_first = i % 2 == 1;
+            for bumped in [bump_first, !bump_first] {
                 let r = runner.rollout(&task, if bumped { &bump } else { &zero })?;
-                let sum = if bumped { &mut b } else { &mut a };
-                match sum {
-                    Some(s) => {
-                        for (x, y) in s.q.as_mut_slice().iter_mut().zip(r.q.as_slice()) {
-                            *x += y;
-                        }
-                    }
-                    None => *sum = Some(r),
-                }
+                add(if bumped { &mut b } else { &mut a }, &r);
             }
         }
-        let (Some(mut a), Some(mut b)) = (a, b) else {
-            return Ok(None);
-        };
         let w = 1.0 / PROBE_REPEATS as f64;
         a.q.as_mut_slice().iter_mut().for_each(|x| *x *= w);
         b.q.as_mut_slice().iter_mut().for_each(|x| *x *= w);

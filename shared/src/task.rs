@@ -72,6 +72,27 @@ impl AxisScale {
     }
 }
 
+impl TaskAxis {
+    /// `v` linear between the bounds onto [−1, 1].
+    #[must_use]
+    pub fn linear_input(&self, v: f64) -> f64 {
+        2.0 * (v - self.low) / (self.high - self.low) - 1.0
+    }
+
+    /// `ln v` linear between the bounds' logs onto [−1, 1] (bounds > 0).
+    #[must_use]
+    pub fn log_input(&self, v: f64) -> f64 {
+        2.0 * (v / self.low).ln() / (self.high / self.low).ln() - 1.0
+    }
+
+    /// `1/v` between the bounds' reciprocals onto [−1, 1], −1 at the low
+    /// bound (bounds > 0).
+    #[must_use]
+    pub fn reciprocal_input(&self, v: f64) -> f64 {
+        1.0 - 2.0 * (1.0 / v - 1.0 / self.high) / (1.0 / self.low - 1.0 / self.high)
+    }
+}
+
 /// The declared bounds of τ for one skill.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TaskSpace {
@@ -226,13 +247,12 @@ impl TaskSpace {
         self.validate(task)?;
         let mut x = Vec::with_capacity(self.input_dim());
         for (a, &v) in self.axes.iter().zip(&task.0) {
-            let log = || 2.0 * (v / a.low).ln() / (a.high / a.low).ln() - 1.0;
             match a.scale {
-                AxisScale::Linear => x.push(2.0 * (v - a.low) / (a.high - a.low) - 1.0),
-                AxisScale::Log => x.push(log()),
+                AxisScale::Linear => x.push(a.linear_input(v)),
+                AxisScale::Log => x.push(a.log_input(v)),
                 AxisScale::LogReciprocal => {
-                    x.push(log());
-                    x.push(1.0 - 2.0 * (1.0 / v - 1.0 / a.high) / (1.0 / a.low - 1.0 / a.high));
+                    x.push(a.log_input(v));
+                    x.push(a.reciprocal_input(v));
                 }
             }
         }

@@ -35,7 +35,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use skillmem_shared::dmp::Theta;
-use skillmem_shared::task::{AxisScale, Task, TaskSpace};
+use skillmem_shared::task::{AxisScale, Task, TaskAxis, TaskSpace};
 
 use super::bootstrap::{self, Figure, RunnerFactory};
 use crate::optimize::IlcLaw;
@@ -263,13 +263,8 @@ pub struct Candidate {
 
 impl Candidate {
     fn features(&self, space: &TaskSpace, seed: u64) -> impl Fn(&Task) -> Vec<f64> {
-        let lin = space.linear();
-        let axes: Vec<(f64, f64)> = space.axes().iter().map(|a| (a.low, a.high)).collect();
-        let is_duration: Vec<bool> = space
-            .axes()
-            .iter()
-            .map(|a| a.name == "duration_s")
-            .collect();
+        let axes: Vec<TaskAxis> = space.axes().to_vec();
+        let is_duration: Vec<bool> = axes.iter().map(|a| a.name == "duration_s").collect();
         let extra = match self.input {
             DurationFeature::LogReciprocal => 1,
             DurationFeature::All => 2,
@@ -285,29 +280,24 @@ impl Candidate {
             .collect();
         let input = self.input;
         move |task: &Task| {
-            let lin_x = lin.scale(task).unwrap_or_else(|_| vec![0.0; axes.len()]);
             let mut x = Vec::with_capacity(m);
-            for (i, &xi) in lin_x.iter().enumerate() {
-                if !is_duration[i] {
-                    x.push(xi);
+            for ((a, &v), &duration) in axes.iter().zip(&task.0).zip(&is_duration) {
+                if !duration {
+                    x.push(a.linear_input(v));
                     continue;
                 }
-                let (lo, hi) = axes[i];
-                let v = task.0[i];
-                let log = 2.0 * (v / lo).ln() / (hi / lo).ln() - 1.0;
-                let rec = 1.0 - 2.0 * (1.0 / v - 1.0 / hi) / (1.0 / lo - 1.0 / hi);
                 match input {
-                    DurationFeature::Linear => x.push(xi),
-                    DurationFeature::Log => x.push(log),
-                    DurationFeature::Reciprocal => x.push(rec),
+                    DurationFeature::Linear => x.push(a.linear_input(v)),
+                    DurationFeature::Log => x.push(a.log_input(v)),
+                    DurationFeature::Reciprocal => x.push(a.reciprocal_input(v)),
                     DurationFeature::LogReciprocal => {
-                        x.push(log);
-                        x.push(rec);
+                        x.push(a.log_input(v));
+                        x.push(a.reciprocal_input(v));
                     }
                     DurationFeature::All => {
-                        x.push(xi);
-                        x.push(log);
-                        x.push(rec);
+                        x.push(a.linear_input(v));
+                        x.push(a.log_input(v));
+                        x.push(a.reciprocal_input(v));
                     }
                 }
             }
@@ -528,7 +518,6 @@ pub fn write(
             .iter()
             .map(|s| candidate_cols(s.candidate.as_ref()))
             .collect();
-        k.dedup();
         let mut seen = std::collections::BTreeSet::new();
         k.retain(|x| seen.insert(x.clone()));
         k
