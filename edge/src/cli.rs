@@ -63,6 +63,11 @@ pub struct RunArgs {
     /// velocity) or error (q̃̇ − q̇_a) [default: measurement, or the file's].
     #[arg(long)]
     pub derivative: Option<DerivativeArg>,
+    /// affetto: the simulated arm's pneumatics, flow or smooth; affetto-udp:
+    /// whose PIDF gains the edge runs (a file's [pidf] still sets them)
+    /// [default: flow, or the file's].
+    #[arg(long)]
+    pub affetto_model: Option<skillmem_robots::plant::affetto::AffettoModel>,
     /// affetto-udp: the robot's address [default: 127.0.0.1:50010, or the file's].
     #[arg(long)]
     pub robot: Option<std::net::SocketAddr>,
@@ -109,6 +114,9 @@ impl RunArgs {
         }
         if let Some(d) = self.derivative {
             cfg.plant_settings.derivative = d.into();
+        }
+        if let Some(m) = self.affetto_model {
+            cfg.plant_settings.affetto_model = m;
         }
         let udp = &mut cfg.plant_settings.affetto_udp;
         if let Some(a) = self.robot {

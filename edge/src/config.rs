@@ -17,13 +17,13 @@
 //!
 //! [affetto]              # plant = "affetto" or "affetto-udp"
 //! control_hz = 30        # the PIDF's rate
-//! model = "smooth"       # "smooth" (the default) or "flow": the simulated arm's pneumatics
+//! model = "flow"         # "flow" (the default) or "smooth": the simulated arm's pneumatics
 //!                        # (plant = "affetto"), and whose PIDF gains the edge uses (both)
 //!
 //! [pidf]                 # Affetto's PIDF, per joint (6 values each). No [pidf]: the
-//!                        # model's gains (smooth: kp 3, kd 0.4, ki 0.05, kf 0.25,
-//!                        # stiff 300); fields left out of a [pidf] take the flow
-//!                        # model's, as below:
+//!                        # model's gains (flow: as below; smooth: kp 3, kd 0.4,
+//!                        # ki 0.05, kf 0.25, stiff 300); fields left out of a
+//!                        # [pidf] take the flow model's, as below:
 //! kp = [3, 3, 3, 3, 3, 3]                # kPa per %
 //! kd = [0.6, 0.6, 0.6, 0.6, 0.6, 0.6]    # kPa per %/tick (affctrllib's 0.02 per %/s at 30 Hz)
 //! ki = [0.05, 0.05, 0.05, 0.05, 0.05, 0.05]
@@ -115,7 +115,7 @@ pub struct AffettoSection {
     /// The PIDF's rate, Hz.
     #[serde(default = "default_control_hz")]
     pub control_hz: f64,
-    /// `"smooth"` (the default) or `"flow"`: the simulated arm's pneumatics
+    /// `"flow"` (the default) or `"smooth"`: the simulated arm's pneumatics
     /// (`plant = "affetto"`), and whose default PIDF gains the edge runs
     /// (`affetto` and `affetto-udp`).
     #[serde(default)]
@@ -345,19 +345,19 @@ mod tests {
     fn the_affetto_model_and_its_gains_come_from_the_file() {
         use skillmem_robots::control::pidf::PidfGains;
         let c = EdgeConfig::from_toml(
-            "[edge]\nid = \"e\"\nplant = \"affetto\"\n[affetto]\nmodel = \"flow\"\n[zenoh]\n",
-            "x.toml",
-        )
-        .expect("valid");
-        assert_eq!(c.plant_settings.affetto_model, AffettoModel::Flow);
-        assert_eq!(c.plant_settings.pidf_gains(), PidfGains::default());
-        let c = EdgeConfig::from_toml(
-            "[edge]\nid = \"e\"\nplant = \"affetto\"\n[zenoh]\n",
+            "[edge]\nid = \"e\"\nplant = \"affetto\"\n[affetto]\nmodel = \"smooth\"\n[zenoh]\n",
             "x.toml",
         )
         .expect("valid");
         assert_eq!(c.plant_settings.affetto_model, AffettoModel::Smooth);
         assert_eq!(c.plant_settings.pidf_gains(), PidfGains::smooth());
+        let c = EdgeConfig::from_toml(
+            "[edge]\nid = \"e\"\nplant = \"affetto\"\n[zenoh]\n",
+            "x.toml",
+        )
+        .expect("valid");
+        assert_eq!(c.plant_settings.affetto_model, AffettoModel::Flow);
+        assert_eq!(c.plant_settings.pidf_gains(), PidfGains::default());
         let e = EdgeConfig::from_toml(
             "[edge]\nid = \"e\"\nplant = \"affetto\"\n[affetto]\nmodel = \"stiff\"\n[zenoh]\n",
             "x.toml",

@@ -274,14 +274,14 @@ struct BootstrapArgs {
     #[arg(long)]
     law: Option<commands::ilc::LawArg>,
     /// The stop rule's stall rule: stop after this many rollouts without
-    /// --min-gain progress of the best MSE [default: the skill's, arm2 2, Affetto 3].
+    /// --min-gain progress of the best MSE [default: the skill's, 2].
     #[arg(long)]
     patience: Option<usize>,
-    /// The stall rule's relative progress that counts [default: the skill's, arm2 0.03, Affetto 0.01].
+    /// The stall rule's relative progress that counts [default: the skill's, 0.03].
     #[arg(long)]
     min_gain: Option<f64>,
     /// The paper's memory: every task axis scaled linearly into [−1, 1],
-    /// H = 50, λ = 1e-3 (Affetto's default takes ln T and 1/T as inputs, λ = 1e-4).
+    /// H = 50, λ = 1e-3 (Affetto's default takes ln T and 1/T as inputs, λ = 1).
     #[arg(long)]
     linear_input: bool,
     /// fig9: the duration's memory input, linear, log or log-reciprocal (ln T
@@ -299,15 +299,15 @@ struct BootstrapArgs {
     ilc_gain_scale: Option<f64>,
     /// The stop rule's floor rule: stop a training task once its best MSE is
     /// within (1 + M) × the least MSE ILC reached on its 3 nearest
-    /// consolidated tasks [default: the skill's, arm2 0.25, Affetto off].
+    /// consolidated tasks [default: the skill's, arm2 0.25, Affetto 0.5].
     #[arg(long, value_name = "M")]
     floor_margin: Option<f64>,
     /// The stop rule before issue 15: 3 rollouts without 1 % progress, no
-    /// floor rule (arm2's default is 2 without 3 % and a floor margin of 0.25);
+    /// floor rule (the skills' default is 2 without 3 % and a floor margin of 0.25);
     /// --patience, --min-gain and --floor-margin apply after it.
     #[arg(long)]
     legacy_stop: bool,
-    /// fig9: the simulated Affetto's pneumatics, smooth or flow [default: smooth].
+    /// fig9: the simulated Affetto's pneumatics, flow or smooth [default: flow].
     #[arg(long)]
     model: Option<skillmem_robots::plant::affetto::AffettoModel>,
     /// Edge processes to run the rollouts on (0: in this process).
@@ -460,7 +460,7 @@ enum Experiment {
         /// A 2 × 2 grid instead of 5 × 6.
         #[arg(long)]
         quick: bool,
-        /// The simulated arm's pneumatics, smooth or flow [default: smooth].
+        /// The simulated arm's pneumatics, flow or smooth [default: flow].
         #[arg(long)]
         model: Option<skillmem_robots::plant::affetto::AffettoModel>,
     },
@@ -1192,8 +1192,9 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
     // oracle spec (law, gains, window, DMP, delay method, probe), the plant's
     // model and PID law, the edges and this build's version.
     let oracle_key = format!(
-        "{} oracle v1 ({}): {:?}; Affetto model {:?}, derivative {:?}, {edges} edges{}",
+        "{} oracle v2, {} replays ({}): {:?}; Affetto model {:?}, derivative {:?}, {edges} edges{}",
         figure.name,
+        bootstrap::ORACLE_REPLAYS,
         env!("CARGO_PKG_VERSION"),
         bootstrap::oracle_spec(figure, config.law, config.ilc_gain_scale),
         settings.affetto_model,

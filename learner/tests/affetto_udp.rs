@@ -44,6 +44,7 @@ fn affetto_sim(robot_port: u16, controller_port: u16) -> Killed {
         Command::new(EXE)
             .args(["affetto-sim", "--robot-port", &robot_port.to_string()])
             .args(["--controller", &format!("127.0.0.1:{controller_port}")])
+            .args(["--model", "smooth"])
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::null())
@@ -72,6 +73,11 @@ fn the_udp_path_tracks_like_the_simulation_and_goes_safe_when_the_robot_falls_si
         format!("127.0.0.1:{sensor_port}"),
         "--sensor-timeout-ms".into(),
         "200".into(),
+        // The smooth model's PIDF gains against a smooth `affetto-sim`: two
+        // identical rollouts on it differ by < 0.3 % (on flow by up to 47 %,
+        // too much for a 10 % comparison of three rollouts).
+        "--affetto-model".into(),
+        "smooth".into(),
     ]);
     let edges = EdgeProcesses::spawn(&program, "udp-", 1, zenoh_port + 1, zenoh_port, "realtime")
         .expect("edge starts");
@@ -95,7 +101,10 @@ fn the_udp_path_tracks_like_the_simulation_and_goes_safe_when_the_robot_falls_si
         edge: edge.clone(),
         dmp: spec.dmp.clone(),
     };
-    let mut local = LocalRunner::new(AffettoRobot::default(), spec.dmp.clone());
+    let mut local = LocalRunner::new(
+        AffettoRobot::of_model(skillmem_robots::plant::affetto::AffettoModel::Smooth),
+        spec.dmp.clone(),
+    );
     let mean_mse = |runner: &mut dyn RolloutRunner| -> f64 {
         runner.rollout(&task, &zero).expect("warm-up rollout");
         let m: Vec<f64> = (0..3)

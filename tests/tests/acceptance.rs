@@ -92,37 +92,44 @@ fn pid_alone_misses_shape_50_by_28_mm_at_1_kg() {
     assert!(tip >= 0.028, "tip RMS {tip} m");
 }
 
-/// Issue 8's figures: fig9 at 2 repetitions × 20 samples, on the held-out
-/// seed 11 (n = 20 at 0.133 × zero, rollouts 4.17 → 2.30 here).
+/// Issue 8's figures, on the flow model (the default): fig9 at 2
+/// repetitions × 20 samples on the held-out seed 11.
 #[test]
 fn fig9_shows_the_bootstrapping_effect_on_affetto() {
     let config = BootstrapConfig::new(2, 20, 11);
     let result = bootstrap::run(&FIG9, &config, 2, &|_| {}).expect("experiment runs");
     let means = bootstrap::means(&result);
     let zero = result.zero_ffwd_mse;
+    let oracle = result.oracle_mse();
+    let early = bootstrap::mean_rollouts(&result, 1, 3);
+    let late = bootstrap::mean_rollouts(&result, 16, 20);
+    eprintln!(
+        "fig9 seed 11, 2 x 20: n = 20 at {:.4} x zero = {:.3} x the oracle ({:.4} x zero); rollouts {early:.2} -> {late:.2}",
+        means[20].0 / zero,
+        means[20].0 / oracle,
+        oracle / zero
+    );
     assert!(
         (means[0].0 / zero - 1.0).abs() < 0.01,
         "n = 0: {} vs {zero}",
         means[0].0
     );
     assert!(
-        means[20].0 <= 0.3 * zero,
-        "n = 20: {:.4} × zero",
-        means[20].0 / zero
+        means[20].0 <= FIG9_N20_ZERO * zero && means[20].0 <= FIG9_N20_ORACLE * oracle,
+        "n = 20: {:.4} x zero, {:.3} x the oracle",
+        means[20].0 / zero,
+        means[20].0 / oracle
     );
-    let early = bootstrap::mean_rollouts(&result, 1, 3);
-    let late = bootstrap::mean_rollouts(&result, 16, 20);
     assert!(
-        late <= 0.8 * early,
+        late <= 0.5 * early,
         "rollouts {late} (n = 16..20) vs {early} (n = 1..3)"
     );
     // The oracle: ILC alone on each of the 9 test tasks, far below zero
     // feed-forward and below what the memory gives after 20 samples.
     assert_eq!(result.oracle.len(), 9);
     assert!(
-        result.oracle_mse() < 0.05 * zero && result.oracle_mse() < means[20].0,
-        "oracle {} vs zero {zero}",
-        result.oracle_mse()
+        oracle < 0.3 * zero && oracle < means[20].0,
+        "oracle {oracle} vs zero {zero}"
     );
     // Every task used the skill's probed delay, the same for all (no collapse).
     let delays: Vec<f64> = result
@@ -134,27 +141,53 @@ fn fig9_shows_the_bootstrapping_effect_on_affetto() {
         delays.iter().all(|d| (d - delays[0]).abs() < 1e-12),
         "{delays:?}"
     );
-    // … and it is the loop's pulse-response delay (on the prototype of this
-    // design the response started after ≈ 120–155 ms and peaked after
-    // ≈ 250–320 ms).
-    assert!((0.12..=0.32).contains(&delays[0]), "delay {} s", delays[0]);
+    // … and it is the loop's pulse-response peak (333 ms on the flow model,
+    // `docs/plant.md`).
+    assert!((0.25..=0.4).contains(&delays[0]), "delay {} s", delays[0]);
 }
 
+/// fig9's n = 20 bound against zero feed-forward: 0.64 measured. The
+/// memory is the limit (issue 15's aim of n = 30 ≤ 3 × the oracle is not
+/// met on the flow model: `docs/ilc.md`).
+const FIG9_N20_ZERO: f64 = 0.75;
+/// fig9's n = 20 bound against the oracle: 3.24 measured.
+const FIG9_N20_ORACLE: f64 = 3.75;
+
+/// ILC alone on the paper's tuning task (#50, T = 5 s) with the skill's
+/// settings: on the flow model (the default) to ≤ 0.3 × the PIDF-only MSE
+/// (0.235 measured), and on the smooth model with its settings before flow
+/// (k_P × 3, the paper's stop rule) to ≤ 0.05 ×.
 #[test]
-fn ilc_alone_on_a_5_s_affetto_task_reaches_a_twentieth_of_the_pidf_error() {
-    let spec = affetto_spec(0);
-    let mut runner = LocalRunner::new(AffettoRobot::default(), spec.dmp.clone());
-    let mut skill = Skill::new(spec).expect("valid spec");
-    let task = Task(vec![ShapeFamily::shape_of_index(50), 5.0]);
-    let out = skill.optimize(&mut runner, &task).expect("runs");
-    let ratio = out.best_mse() / out.mse[0];
-    eprintln!(
-        "ILC alone, Affetto shape #50, T = 5 s: {ratio:.4} × PIDF-only after {} rollouts ({:?}, delay {} ms)",
-        out.rollouts(),
-        out.reason,
-        out.delay.seconds * 1e3
-    );
-    assert!(ratio <= 0.05, "{ratio} after {} rollouts", out.rollouts());
+fn ilc_alone_on_a_5_s_affetto_task_reduces_the_pidf_error_on_either_model() {
+    use skillmem_learner::experiment::bootstrap::{LEGACY_MIN_GAIN, LEGACY_PATIENCE};
+    use skillmem_robots::plant::affetto::AffettoModel;
+    for (model, gain, bound) in [
+        (AffettoModel::Flow, 1.0, 0.3),
+        (AffettoModel::Smooth, 3.0, 0.05),
+    ] {
+        let mut spec = affetto_spec(0);
+        spec.ilc.gains = spec.ilc.gains.scaled(gain);
+        if model == AffettoModel::Smooth {
+            spec.ilc.stop.patience = LEGACY_PATIENCE;
+            spec.ilc.stop.min_gain = LEGACY_MIN_GAIN;
+        }
+        let mut runner = LocalRunner::new(AffettoRobot::of_model(model), spec.dmp.clone());
+        let mut skill = Skill::new(spec).expect("valid spec");
+        let task = Task(vec![ShapeFamily::shape_of_index(50), 5.0]);
+        let out = skill.optimize(&mut runner, &task).expect("runs");
+        let ratio = out.best_mse() / out.mse[0];
+        eprintln!(
+            "ILC alone, Affetto ({model}) shape #50, T = 5 s: {ratio:.4} × PIDF-only after {} rollouts ({:?}, delay {} ms)",
+            out.rollouts(),
+            out.reason,
+            out.delay.seconds * 1e3
+        );
+        assert!(
+            ratio <= bound,
+            "{model}: {ratio} after {} rollouts",
+            out.rollouts()
+        );
+    }
 }
 
 /// Issue 9's fig6: each optimised signal is best near its own shape, and one
@@ -206,8 +239,10 @@ fn fig5_zero_rows_miss_by_28_mm_and_ten_samples_fix_them() {
     }
 }
 
-/// Issue 9's fig8ck: after 20 samples PS(τ) brings Affetto's hand far closer
-/// to the path on every shown shape than zero feed-forward.
+/// Issue 9's fig8ck on the flow model: after 20 samples PS(τ) brings
+/// Affetto's hand closer to the path on every shown shape than zero
+/// feed-forward (0.3 × on the smooth model; on flow ≤ 0.6 ×: 0.43–0.48
+/// measured).
 #[test]
 fn fig8ck_twenty_samples_bring_the_hand_to_the_path() {
     let panels = skillmem_learner::experiment::fig8ck::run(5.0, 11).expect("runs");
@@ -219,8 +254,12 @@ fn fig8ck_twenty_samples_bring_the_hand_to_the_path() {
                 .map(|p| p.rms_m)
                 .expect("panel")
         };
+        eprintln!(
+            "fig8ck #{shape}: {:.3} × zero",
+            rms(20, "learned") / rms(0, "zero")
+        );
         assert!(
-            rms(20, "learned") < 0.3 * rms(0, "zero"),
+            rms(20, "learned") < 0.6 * rms(0, "zero"),
             "#{shape}: {} vs {}",
             rms(20, "learned"),
             rms(0, "zero")
@@ -239,12 +278,12 @@ fn the_lifted_law_brings_the_short_affetto_tasks_down_within_ten_rollouts() {
     use skillmem_learner::optimize::IlcLaw;
     use skillmem_learner::skills::affetto::AFFETTO;
     use skillmem_robots::kind::{PlantKind, PlantSettings};
+    let smooth = PlantSettings {
+        affetto_model: skillmem_robots::plant::affetto::AffettoModel::Smooth,
+        ..PlantSettings::default()
+    };
     for shape in [1, 50] {
-        let make = local::factory(
-            PlantKind::Affetto,
-            &PlantSettings::default(),
-            (AFFETTO.spec)(0).dmp,
-        );
+        let make = local::factory(PlantKind::Affetto, &smooth, (AFFETTO.spec)(0).dmp);
         let mut runner = make();
         let task = Task(vec![ShapeFamily::shape_of_index(shape), 1.6]);
         let law = IlcLaw::Lifted(LiftedGains::default());

@@ -1,10 +1,13 @@
 //! The simulated Affetto arm under PIDF: stable at every duration, the
 //! disturbed (feed-forward-worthy) tracking of the brief, and the loop's
-//! response to a feed-forward pulse where the brief puts it.
+//! response to a feed-forward pulse where the brief puts it — on the
+//! `smooth` model, whose figures these are (the `flow` model, the default,
+//! has its own in `affetto_flow.rs`).
 
 use std::borrow::Cow;
 
 use skillmem_robots::job::JobBuilder;
+use skillmem_robots::plant::affetto::AffettoModel;
 use skillmem_robots::robot::affetto::AffettoRobot;
 use skillmem_robots::robot::Robot;
 use skillmem_robots::rollout::RolloutRun;
@@ -28,7 +31,7 @@ fn zero(
 
 #[test]
 fn pidf_alone_is_stable_and_disturbed_more_when_faster() {
-    let robot = AffettoRobot::default();
+    let robot = AffettoRobot::of_model(AffettoModel::Smooth);
     let mut station = robot.station();
     let mse: Vec<f64> = [1.6, 10.0, 26.6]
         .iter()
@@ -42,7 +45,7 @@ fn pidf_alone_is_stable_and_disturbed_more_when_faster() {
 
 #[test]
 fn homing_brings_the_arm_to_the_start_pose() {
-    let robot = AffettoRobot::default();
+    let robot = AffettoRobot::of_model(AffettoModel::Smooth);
     let mut station = robot.station();
     // From the rest pose to the start of the paths (the integrator starts
     // empty), then again from there: the second homing starts on the pose.
@@ -59,7 +62,7 @@ fn homing_brings_the_arm_to_the_start_pose() {
 
 #[test]
 fn the_response_to_a_feed_forward_pulse_peaks_after_250_to_340_ms() {
-    let robot = AffettoRobot::default();
+    let robot = AffettoRobot::of_model(AffettoModel::Smooth);
     let mut station = robot.station();
     let task = Task(vec![0.0, 26.6]);
     let reference = robot.reference(&task).expect("reachable");

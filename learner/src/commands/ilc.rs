@@ -41,7 +41,7 @@ pub struct IlcArgs {
     #[arg(long)]
     plant: PlantKind,
     /// affetto: the simulated arm's pneumatics and its PIDF gains, flow or
-    /// smooth [default: smooth].
+    /// smooth [default: flow].
     #[arg(long)]
     model: Option<AffettoModel>,
     /// Shape index #1..#100.

@@ -2,6 +2,8 @@
 
 use std::path::PathBuf;
 
+use anyhow::Context as _;
+
 use skillmem_learner::experiment::memory_cv::{self, Candidate, DataKey, DurationFeature};
 use skillmem_learner::experiment::{fig7::FIG7, fig9::FIG9};
 use skillmem_robots::kind::PlantKind;
@@ -14,9 +16,9 @@ use super::ilc::LawArg;
 /// Converges (ILC from zero, the oracle's settings) every training task a
 /// bootstrap figure draws for the given seeds, and the test set; caches them
 /// in DIR/dataset.json; fits every candidate memory (the grid of --input ×
-/// --hidden × --ridge × --weight-scale × --centre) on each seed and
+/// --hidden × --ridge × --weight-scale × --centre × --align) on each seed and
 /// repetition's samples and plays its prediction on the test set. Writes
-/// DIR/memory.csv (input,hidden,ridge,weight_scale,centre,set,test_mse,
+/// DIR/memory.csv (input,hidden,ridge,weight_scale,centre,align,set,test_mse,
 /// oracle_mse,zero_ffwd_mse) and DIR/memory.md (candidates by score). Run it
 /// on tuning seeds only.
 #[derive(clap::Args, Clone, Debug)]
@@ -24,7 +26,7 @@ pub struct MemoryArgs {
     /// The plant: arm2 or affetto.
     #[arg(long)]
     plant: PlantKind,
-    /// affetto: the simulated arm's pneumatics [default: smooth].
+    /// affetto: the simulated arm's pneumatics, flow or smooth [default: flow].
     #[arg(long)]
     model: Option<AffettoModel>,
     /// Master seeds (tuning seeds: 1, 2, 3, 4, 7).
@@ -62,6 +64,14 @@ pub struct MemoryArgs {
     /// Centre θ on the training mean: false (the paper's), true, or both.
     #[arg(long, value_delimiter = ',', default_value = "false,true")]
     centre: Vec<bool>,
+    /// Fit θ in the reference's time (each θ* delayed by the delay, each
+    /// prediction advanced; `learner/src/align.rs`): false, true, or both.
+    #[arg(long, value_delimiter = ',', default_value = "false")]
+    align: Vec<bool>,
+    /// The delay --align shifts by, ms [default: the skill's probe on the
+    /// plant's test set].
+    #[arg(long)]
+    align_delay_ms: Option<f64>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -113,13 +123,16 @@ impl MemoryArgs {
                 for &ridge in &self.ridge {
                     for &weight_scale in &self.weight_scale {
                         for &centre in &self.centre {
-                            candidates.push(Candidate {
-                                input,
-                                hidden,
-                                ridge,
-                                weight_scale,
-                                centre,
-                            });
+                            for &align in &self.align {
+                                candidates.push(Candidate {
+                                    input,
+                                    hidden,
+                                    ridge,
+                                    weight_scale,
+                                    centre,
+                                    align,
+                                });
+                            }
                         }
                     }
                 }
@@ -130,7 +143,36 @@ impl MemoryArgs {
             candidates.len(),
             data.sets.len()
         ));
-        let scores = memory_cv::score(figure, &data, &candidates, runners.as_ref(), threads, &say)?;
+        let aligner = if self.align.contains(&true) {
+            let spec = (skill.spec)(0);
+            let delay_s = match self.align_delay_ms {
+                Some(ms) => ms / 1e3,
+                None => {
+                    let mut runner = runners();
+                    skillmem_learner::skill::Skill::measure_probe(&spec, runner.as_mut())?
+                        .map(|d| d.seconds)
+                        .context("the delay probe found no response peak: give --align-delay-ms")?
+                }
+            };
+            let a = skillmem_learner::align::Aligner::new(skill.plant, spec.dmp.clone(), delay_s);
+            say(&format!(
+                "--align: {} control steps ({:.0} ms)",
+                a.ticks(),
+                delay_s * 1e3
+            ));
+            Some(a)
+        } else {
+            None
+        };
+        let scores = memory_cv::score(
+            figure,
+            &data,
+            &candidates,
+            runners.as_ref(),
+            aligner.as_ref(),
+            threads,
+            &say,
+        )?;
         let replayed = memory_cv::replay_oracle(&data, runners.as_ref(), 3)?;
         let md = memory_cv::write(&data, &scores, replayed, &self.out)?;
         println!("{md}");

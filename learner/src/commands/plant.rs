@@ -22,7 +22,7 @@ pub struct PlantArgs {
     #[arg(long, default_value_t = PlantKind::Affetto)]
     plant: PlantKind,
     /// affetto: the simulated arm's pneumatics, flow or smooth, and its
-    /// PIDF gains; affetto-udp: whose PIDF gains the edge runs [default: smooth].
+    /// PIDF gains; affetto-udp: whose PIDF gains the edge runs [default: flow].
     #[arg(long)]
     model: Option<AffettoModel>,
     /// Output directory [default: out/plant].

@@ -19,8 +19,14 @@
 //!    [`ORACLE_MAX_ROLLOUTS`] rollouts (no tolerance, no stall rule — on
 //!    arm2's #25 at 2 kg the stall rule stopped it at rollout 8, 7.8× above
 //!    what rollout 50 reaches): the best MSE ILC reaches on that very task,
-//!    what a perfect memory could at most give as θ₀. `oracle_mse` is its
-//!    mean over the test set (one plant, the same for every repetition).
+//!    what a perfect memory could at most give as θ₀. Its best θ is then
+//!    played [`ORACLE_REPLAYS`] more times: `oracle_mse` is the mean MSE of
+//!    those replays over the test set (one plant, the same for every
+//!    repetition), measured as `test_mse` is, one rollout of a θ. The least
+//!    MSE of the run is the luckiest of 50 rollouts where rollouts scatter
+//!    (on the flow model up to 47 % of the PIDF-only MSE between two
+//!    rollouts, `docs/plant.md`) and would set the reference below what any
+//!    θ gives on average; the markdown shows it beside.
 //!    [`oracle_cached`] keeps it in the output folder (`oracle.json`) for
 //!    the settings that made it.
 //!
@@ -147,8 +153,8 @@ pub struct BootstrapResult {
     pub figure: Figure,
     /// Mean test MSE with zero feed-forward.
     pub zero_ffwd_mse: f64,
-    /// Each test task's oracle: the best MSE of ILC alone on it from zero.
-    pub oracle: Vec<f64>,
+    /// Each test task's oracle (module doc).
+    pub oracle: Vec<OracleTask>,
     /// Per repetition.
     pub reps: Vec<RepResult>,
 }
@@ -298,13 +304,24 @@ pub fn oracle_spec(
     spec
 }
 
+/// One test task's oracle: what ILC alone from zero feed-forward reaches on
+/// it, in the skill's MSE unit.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct OracleTask {
+    /// The least MSE of its [`ORACLE_MAX_ROLLOUTS`] rollouts.
+    pub best: f64,
+    /// The mean MSE of [`ORACLE_REPLAYS`] more rollouts of the best θ: the
+    /// MSE ILC's converged θ gives, measured as `test_mse` is (module doc).
+    pub replayed: f64,
+}
+
 /// An oracle cached on disk: the settings that made it, the test set and
-/// the MSE per test task.
+/// the oracle per test task.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 struct OracleCache {
     key: String,
     test: Vec<Task>,
-    oracle: Vec<f64>,
+    oracle: Vec<OracleTask>,
 }
 
 /// [`oracle`], read from `path` when it was made with the same `key` (the
@@ -319,7 +336,7 @@ pub fn oracle_cached(
     path: &Path,
     key: &str,
     notice: &dyn Fn(&str),
-) -> anyhow::Result<Vec<f64>> {
+) -> anyhow::Result<Vec<OracleTask>> {
     if let Ok(text) = std::fs::read_to_string(path) {
         match serde_json::from_str::<OracleCache>(&text) {
             Ok(c) if c.key == key && c.test == test => {
@@ -349,6 +366,9 @@ pub fn oracle_cached(
 /// Most rollouts of an oracle run.
 pub const ORACLE_MAX_ROLLOUTS: usize = 50;
 
+/// Rollouts of the oracle's best θ after its run (module doc).
+pub const ORACLE_REPLAYS: usize = 3;
+
 /// The oracle of every test task (module doc), with the figure's skill and
 /// `config`'s law.
 pub fn oracle(
@@ -356,7 +376,7 @@ pub fn oracle(
     config: &BootstrapConfig,
     test: &[Task],
     runners: &RunnerFactory<'_>,
-) -> anyhow::Result<Vec<f64>> {
+) -> anyhow::Result<Vec<OracleTask>> {
     let spec = oracle_spec(figure, config.law, config.ilc_gain_scale);
     let mut runner = runners();
     test.iter()
@@ -365,7 +385,17 @@ pub fn oracle(
             let out = skill
                 .optimize(runner.as_mut(), task)
                 .with_context(|| format!("oracle of {:?}", task.0))?;
-            Ok(out.best_mse())
+            let mut replayed = 0.0;
+            for _ in 0..ORACLE_REPLAYS {
+                replayed += runner
+                    .rollout(task, &out.best_theta)
+                    .with_context(|| format!("oracle replay of {:?}", task.0))?
+                    .mse();
+            }
+            Ok(OracleTask {
+                best: out.best_mse(),
+                replayed: replayed / ORACLE_REPLAYS as f64,
+            })
         })
         .collect()
 }
@@ -431,7 +461,7 @@ pub struct RunWith<'a> {
     /// Every rollout and every task's outcome go into its MCAP file.
     pub recorder: Option<&'a Recorder>,
     /// An oracle computed before ([`oracle_cached`]); else it is run.
-    pub oracle: Option<Vec<f64>>,
+    pub oracle: Option<Vec<OracleTask>>,
 }
 
 /// Runs every repetition with runners from `runners`, `threads` at a time;
@@ -469,10 +499,16 @@ pub fn run_with(
 }
 
 impl BootstrapResult {
-    /// The oracle's mean over the test set.
+    /// The oracle's mean over the test set: its best θ replayed.
     #[must_use]
     pub fn oracle_mse(&self) -> f64 {
-        mean(&self.oracle)
+        mean(&self.oracle.iter().map(|o| o.replayed).collect::<Vec<_>>())
+    }
+
+    /// The mean over the test set of the oracle's least MSE of its run.
+    #[must_use]
+    pub fn oracle_best_mse(&self) -> f64 {
+        mean(&self.oracle.iter().map(|o| o.best).collect::<Vec<_>>())
     }
 }
 
@@ -657,8 +693,10 @@ pub fn summary(result: &BootstrapResult) -> String {
     let o = result.oracle_mse();
     let _ = writeln!(
         s,
-        "Oracle (ILC alone from zero feed-forward on each test task, to convergence, mean): {o:.4e} {unit} = {:.4} × zero\n",
-        o / z
+        "Oracle (ILC alone from zero feed-forward on each test task, {ORACLE_MAX_ROLLOUTS} rollouts, its best θ played {ORACLE_REPLAYS} more times; mean): {o:.4e} {unit} = {:.4} × zero (the least MSE of each run: {:.4e} {unit} = {:.4} × zero)\n",
+        o / z,
+        result.oracle_best_mse(),
+        result.oracle_best_mse() / z
     );
     let _ = writeln!(
         s,
@@ -703,15 +741,21 @@ pub fn summary(result: &BootstrapResult) -> String {
             s,
             "\nAfter the last sample, per test task (mean over repetitions, {unit}):\n"
         );
-        let _ = writeln!(s, "| τ | test_mse | oracle | / oracle |");
-        let _ = writeln!(s, "|---|---|---|---|");
+        let _ = writeln!(
+            s,
+            "| τ | test_mse | oracle (θ* replayed) | / oracle | oracle's best of {ORACLE_MAX_ROLLOUTS} |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|");
         for (i, task) in test.iter().enumerate() {
             let v: Vec<f64> = result.reps.iter().map(|r| r.final_test[i]).collect();
             let t = mean(&v);
-            let oi = result.oracle.get(i).copied().unwrap_or(f64::NAN);
+            let (oi, ob) = result
+                .oracle
+                .get(i)
+                .map_or((f64::NAN, f64::NAN), |o| (o.replayed, o.best));
             let _ = writeln!(
                 s,
-                "| {} | {t:.4e} | {oi:.4e} | {:.2} |",
+                "| {} | {t:.4e} | {oi:.4e} | {:.2} | {ob:.4e} |",
                 super::task_text(task),
                 t / oi
             );
@@ -782,10 +826,17 @@ mod oracle_tests {
         let mut skill = Skill::new(spec).expect("valid");
         let stalled = skill.optimize(inner().as_mut(), &test[0]).expect("runs");
         assert!(
-            first[0] <= stalled.best_mse(),
+            first[0].best <= stalled.best_mse(),
             "{} vs {}",
-            first[0],
+            first[0].best,
             stalled.best_mse()
+        );
+        // The best θ played again: the oracle's MSE as `test_mse` measures
+        // one, no lower than the least of the run by more than the scatter.
+        assert!(
+            first[0].replayed.is_finite() && first[0].replayed >= 0.9 * first[0].best,
+            "{:?}",
+            first[0]
         );
         let _ = std::fs::remove_dir_all(&dir);
     }

@@ -259,6 +259,9 @@ pub struct Candidate {
     pub weight_scale: f64,
     /// θ centred on the training mean.
     pub centre: bool,
+    /// θ fitted in the reference's time ([`crate::align`]): each sample's θ*
+    /// delayed by the delay before the fit, each prediction advanced.
+    pub align: bool,
 }
 
 impl Candidate {
@@ -413,6 +416,7 @@ pub fn score(
     data: &Dataset,
     candidates: &[Candidate],
     runners: &RunnerFactory<'_>,
+    aligner: Option<&crate::align::Aligner>,
     threads: usize,
     progress: &(dyn Fn(&str) + Sync),
 ) -> anyhow::Result<Vec<Score>> {
@@ -445,8 +449,28 @@ pub fn score(
                     })
                 };
             let mut scores = vec![play(None, nearest(&space, &train, &test))?];
+            let aligned: Option<Vec<Converged>> = aligner.map(|a| {
+                train
+                    .iter()
+                    .map(|c| Converged {
+                        theta: a.to_reference(&c.task, &c.theta),
+                        ..(*c).clone()
+                    })
+                    .collect()
+            });
             for c in candidates {
-                scores.push(play(Some(*c), c.fit_predict(&space, seed, &train, &test)?)?);
+                let thetas = match (c.align, aligner, &aligned) {
+                    (true, Some(a), Some(samples)) => {
+                        let refs: Vec<&Converged> = samples.iter().collect();
+                        c.fit_predict(&space, seed, &refs, &test)?
+                            .iter()
+                            .zip(&test)
+                            .map(|(theta, t)| a.from_reference(t, theta))
+                            .collect()
+                    }
+                    _ => c.fit_predict(&space, seed, &train, &test)?,
+                };
+                scores.push(play(Some(*c), thetas)?);
             }
             Ok((label, scores))
         },
@@ -458,10 +482,10 @@ pub fn score(
 fn candidate_cols(c: Option<&Candidate>) -> String {
     match c {
         Some(c) => format!(
-            "{},{},{:e},{},{}",
-            c.input, c.hidden, c.ridge, c.weight_scale, c.centre
+            "{},{},{:e},{},{},{}",
+            c.input, c.hidden, c.ridge, c.weight_scale, c.centre, c.align
         ),
-        None => "nearest,,,,".into(),
+        None => "nearest,,,,,".into(),
     }
 }
 
@@ -497,7 +521,7 @@ pub fn write(
     let oracle = data.oracle_mse();
     let zero = data.zero_mse();
     let mut csv = String::from(
-        "input,hidden,ridge,weight_scale,centre,set,test_mse,oracle_mse,zero_ffwd_mse\n",
+        "input,hidden,ridge,weight_scale,centre,align,set,test_mse,oracle_mse,zero_ffwd_mse\n",
     );
     for s in scores {
         writeln!(
@@ -548,7 +572,7 @@ pub fn write(
          (the oracle's MSE is the best of its rollouts).\n\n\
          Score: the mean over the sets of the test MSE of a memory fitted on the set's samples, \
          over the oracle; `pooled`: fitted on all {} samples at once.\n\n\
-         | input | H | λ | a | centred | / oracle | / zero | pooled / oracle |\n|---|---|---|---|---|---|---|---|\n",
+         | input | H | λ | a | centred | aligned | / oracle | / zero | pooled / oracle |\n|---|---|---|---|---|---|---|---|---|\n",
         k.skill,
         k.plant,
         k.seeds,
@@ -567,21 +591,22 @@ pub fn write(
         let cols: Vec<&str> = key.split(',').collect();
         writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {:.2} | {:.4} | {:.2} |",
+            "| {} | {} | {} | {} | {} | {} | {:.2} | {:.4} | {:.2} |",
             cols[0],
             cols.get(1).unwrap_or(&""),
             cols.get(2).unwrap_or(&""),
             cols.get(3).unwrap_or(&""),
             cols.get(4).unwrap_or(&""),
+            cols.get(5).unwrap_or(&""),
             sets / oracle,
             sets / zero,
             pooled / oracle
         )?;
     }
     // Per test task: the best candidate, the paper's and the baseline.
-    let paper = "linear,50,1e-3,1,false".to_string();
+    let paper = "linear,50,1e-3,1,false,false".to_string();
     let mut shown: Vec<&str> = rows.first().map(|r| r.0.as_str()).into_iter().collect();
-    for k in [paper.as_str(), "nearest,,,,"] {
+    for k in [paper.as_str(), "nearest,,,,,"] {
         if rows.iter().any(|r| r.0 == k) && !shown.contains(&k) {
             shown.push(k);
         }
@@ -650,6 +675,7 @@ mod tests {
             ridge: config.ridge,
             weight_scale: 1.0,
             centre: false,
+            align: false,
         };
         let test = (crate::skills::affetto::AFFETTO.test_set)();
         let train: Vec<&Converged> = samples.iter().collect();

@@ -6,18 +6,30 @@
 //! relation to the actuator range"), measured on the joint position the
 //! PIDF sees, after the sensor filter.
 //!
-//! Settings: DMP K = 20 per joint, `k_s = 400` (√k_s·Δ = 0.67 at 30 Hz);
-//! ILC `k_P = 6` kPa/% per joint (0.75 × a base gain of 8 kPa per %, the
-//! paper's factor), `k_D = 0`, Gaussian window 20 control steps (the
-//! paper's), delay search up to 0.5 s; stop at an absolute MSE of
-//! [`AFFETTO_TOLERANCE_PCT2`], after 3 rollouts without 1 % progress, or
-//! at 50; memory H = 50, λ = 1e-4, μ = 1, the duration as two inputs,
-//! ln T and 1/T, each onto [−1, 1] ([`AxisScale::LogReciprocal`]; the
-//! paper's linear input is `--linear-input`, the previous log input
-//! `--duration-input log --ridge 1e-3`): the feed-forward a task needs goes
-//! with powers of 1/T, and the 1.6 s test tasks lie where uniform sampling
-//! of T leaves one training task in 30. Chosen by `experiment memory` and
-//! fig9 on tuning seeds 1, 2, 3, 4, 7 only (`docs/memory.md`).
+//! Settings, for the `flow` model of the pneumatics (as hard as the robot,
+//! the default plant), each chosen on tuning seeds 1, 2, 3, 4, 7 only
+//! (`docs/ilc.md`, `docs/memory.md`):
+//!
+//! * DMP K = 20 per joint, `k_s = 400` (√k_s·Δ = 0.67 at 30 Hz);
+//! * ILC `k_P = 2` kPa/% per joint (0.25 × a base gain of 8 kPa per %; the
+//!   paper's factor 0.75 overshoots on `flow`: fig8b, `docs/ilc.md`),
+//!   `k_D = 0`, Gaussian window 20 control steps (the paper's), delay
+//!   search up to 0.5 s, the delay probed once per skill;
+//! * stop at an absolute MSE of [`AFFETTO_TOLERANCE_PCT2`], after 2
+//!   rollouts without 3 % progress, once the best MSE is within 1.5 × the
+//!   least best MSE of the 3 nearest consolidated tasks (the floor rule), or
+//!   at 50 (the paper's rule, 3 rollouts without 1 %, is `--legacy-stop`);
+//! * memory H = 50, λ = [`AFFETTO_RIDGE`] (a strong ridge: each θ* is the
+//!   best of rollouts that scatter, and carries their noise), μ = 1, the
+//!   duration as two inputs, ln T and 1/T, each onto [−1, 1]
+//!   ([`AxisScale::LogReciprocal`]; the paper's linear input is
+//!   `--linear-input`): the feed-forward a task needs goes with powers of
+//!   1/T, and the 1.6 s test tasks lie where uniform sampling of T leaves
+//!   one training task in 30.
+//!
+//! On the `smooth` model the settings before it became the default were
+//! `k_P = 6` (the paper's factor), λ = 1e-4 and the paper's stop rule:
+//! `--model smooth --ilc-gain-scale 3 --ridge 1e-4 --legacy-stop`.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -39,7 +51,10 @@ use crate::stop::StopRule;
 pub const AFFETTO_TOLERANCE_PCT2: f64 = 0.05;
 
 /// The memory's ridge λ on Affetto (module doc).
-pub const AFFETTO_RIDGE: f64 = 1e-4;
+pub const AFFETTO_RIDGE: f64 = 1.0;
+
+/// The ILC's k_P on every joint, kPa per % of range (module doc).
+pub const AFFETTO_KP: f64 = 2.0;
 
 /// The Affetto skill's learner settings, with the memory seeded by `seed`.
 #[must_use]
@@ -57,7 +72,7 @@ pub fn affetto_spec(seed: u64) -> SkillSpec {
         },
         ilc: IlcConfig {
             gains: IlcGains {
-                kp: vec![6.0; 6],
+                kp: vec![AFFETTO_KP; 6],
                 kd: vec![0.0; 6],
             },
             window: 20,
@@ -66,10 +81,10 @@ pub fn affetto_spec(seed: u64) -> SkillSpec {
             delay_method: DelayMethod::Probe,
             stop: StopRule {
                 tolerance_mse: AFFETTO_TOLERANCE_PCT2,
-                min_gain: 0.01,
-                patience: 3,
+                min_gain: 0.03,
+                patience: 2,
                 max_rollouts: 50,
-                floor_margin: None,
+                floor_margin: Some(0.5),
             },
             law: IlcLaw::default(),
         },

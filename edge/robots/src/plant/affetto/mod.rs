@@ -1,9 +1,9 @@
 //! The simulated 6-DOF pneumatic arm of Affetto as a [`Plant`] (paper §III-B).
 //!
-//! Two models of the pneumatics ([`AffettoModel`]), one arm. `smooth` is
-//! still the default: the ILC and memory settings of the Affetto skill were
-//! chosen on it, and the switch to `flow` waits until they converge there
-//! (ARCHITECTURE.md, "The Affetto plant").
+//! Two models of the pneumatics ([`AffettoModel`]), one arm. `flow`, as
+//! hard as the robot, is the default; `smooth`, the first model, is kept
+//! selectable and reported beside it (ARCHITECTURE.md, "The Affetto
+//! plant").
 //!
 //! ```text
 //! flow (as hard as the robot):
@@ -91,11 +91,10 @@ use super::{Plant, PlantFault, Sensed};
 #[serde(rename_all = "kebab-case")]
 pub enum AffettoModel {
     /// Regulators, ISO 6358 flow, chamber volumes, stiction, quantised
-    /// sensors, per-packet delays: as hard as the robot.
-    Flow,
-    /// First-order chamber lags, heavy viscous friction, per-rollout delay
-    /// (the default, for now: module doc).
+    /// sensors, per-packet delays: as hard as the robot (the default).
     #[default]
+    Flow,
+    /// First-order chamber lags, heavy viscous friction, per-rollout delay.
     Smooth,
 }
 
