@@ -38,7 +38,7 @@ EXE, WORK = sys.argv[1], sys.argv[2]
 PORT = int(sys.argv[3]) if len(sys.argv) > 3 else 17960
 SKILL, EDGE, LEARNER = "arm2", "edge-1", "learner-1"
 ROOT = f"skillmem/{SKILL}"
-WIRE_VERSION = 6
+WIRE_VERSION = 7
 KIND = {"command": 1, "report": 2, "model": 3, "exec": 4, "predict": 5}
 
 
@@ -69,7 +69,8 @@ def fail(why):
 
 class Model:
     """An ElmModel's bytes, split where the forgeries cut: skill, version,
-    samples, dof, per_dof, dmp (32 bytes), input, beta, learner, session."""
+    samples, dof, per_dof, dmp (32 bytes), input (with the lead before it),
+    beta, learner, session."""
 
     def __init__(self, raw):
         if raw[:2] != b"SK" or raw[2] != WIRE_VERSION or raw[3] != KIND["model"]:

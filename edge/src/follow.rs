@@ -137,6 +137,7 @@ mod tests {
             dof: 1,
             per_dof: 22,
             dmp: DmpConfig::default(),
+            lead: None,
             input: ElmInput::new(space, 4, 1),
             beta: vec![0.0; 4 * 22],
             learner: learner.into(),

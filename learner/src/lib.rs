@@ -13,7 +13,6 @@
 //! * [`service`] — the learner over zenoh: edges, the shared memory, sessions;
 //! * [`hostile`] — the attacker a deployment is checked against (tests, `bench rt --flood`).
 
-pub mod align;
 pub mod config;
 pub mod delay;
 pub mod demo;

@@ -281,7 +281,8 @@ struct BootstrapArgs {
     #[arg(long)]
     min_gain: Option<f64>,
     /// The paper's memory: every task axis scaled linearly into [−1, 1],
-    /// H = 50, λ = 1e-3 (Affetto's default takes ln T and 1/T as inputs, λ = 1).
+    /// H = 50, λ = 1e-3, no lead (Affetto's default takes ln T and 1/T as
+    /// inputs, λ = 1, a lead of 333 ms).
     #[arg(long)]
     linear_input: bool,
     /// fig9: the duration's memory input, linear, log or log-reciprocal (ln T
@@ -294,6 +295,11 @@ struct BootstrapArgs {
     /// The memory's ridge λ [default: the skill's].
     #[arg(long)]
     ridge: Option<f64>,
+    /// The memory's lead, ms: θ kept in the reference's time, delayed by it
+    /// (0: none, θ as played, the paper's) [default: the skill's, Affetto
+    /// 333, arm2 0].
+    #[arg(long, value_name = "MS")]
+    lead_ms: Option<f64>,
     /// Scales the skill's ILC gains k_P, k_D (training and oracle) [default: 1].
     #[arg(long)]
     ilc_gain_scale: Option<f64>,
@@ -1049,6 +1055,7 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         duration_input,
         hidden,
         ridge,
+        lead_ms,
         ilc_gain_scale,
         floor_margin,
         legacy_stop,
@@ -1079,6 +1086,13 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         anyhow::ensure!(
             m >= 0.0 && m.is_finite(),
             "--floor-margin must be ≥ 0, not {m}"
+        );
+    }
+    if let Some(ms) = lead_ms {
+        anyhow::ensure!(
+            (0.0..=skillmem_shared::model_check::MAX_LEAD_S * 1e3).contains(&ms),
+            "--lead-ms must lie in 0..={} ms, not {ms}",
+            skillmem_shared::model_check::MAX_LEAD_S * 1e3
         );
     }
     anyhow::ensure!(
@@ -1138,6 +1152,7 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         duration_scale: duration_input,
         hidden,
         ridge,
+        lead_s: lead_ms.map(|ms| ms / 1e3),
         ilc_gain_scale,
         floor_margin,
         legacy_stop,

@@ -127,7 +127,7 @@ impl Skill {
             &spec.name,
             spec.space.clone(),
             spec.dof,
-            spec.dmp.params_per_dof(),
+            &spec.dmp,
         )?;
         Ok(Self {
             maps: MapCache::new(spec.dmp.clone()),

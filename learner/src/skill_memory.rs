@@ -9,7 +9,7 @@
 //! [`ElmModel`] the learner publishes to the edges.
 
 use serde::{Deserialize, Serialize};
-use skillmem_shared::dmp::{DmpConfig, Theta, ThetaError};
+use skillmem_shared::dmp::{DmpConfig, Lead, Theta, ThetaError};
 use skillmem_shared::model::{readout, ElmInput, ElmModel};
 use skillmem_shared::task::{Task, TaskError, TaskSpace};
 use thiserror::Error;
@@ -28,6 +28,10 @@ pub struct MemoryConfig {
     pub forgetting: f64,
     /// Seed of the random input weights and biases.
     pub seed: u64,
+    /// θ kept in the reference's time, shifted by this lead
+    /// ([`skillmem_shared::dmp::Lead`]); none: θ as played (the paper's).
+    #[serde(default)]
+    pub lead: Option<Lead>,
 }
 
 impl Default for MemoryConfig {
@@ -37,6 +41,7 @@ impl Default for MemoryConfig {
             ridge: 1e-3,
             forgetting: 1.0,
             seed: 0,
+            lead: None,
         }
     }
 }
@@ -53,12 +58,16 @@ pub enum MemoryError {
     /// Bad OS-ELM parameters.
     #[error(transparent)]
     Oselm(#[from] OselmError),
+    /// A lead that cannot be used.
+    #[error("memory.{0}")]
+    Lead(String),
 }
 
 /// PS(τ) of one skill.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SkillMemory {
     config: MemoryConfig,
+    dmp: DmpConfig,
     skill: String,
     dof: usize,
     per_dof: usize,
@@ -68,15 +77,21 @@ pub struct SkillMemory {
 }
 
 impl SkillMemory {
-    /// An untrained memory of skill `skill` for θ of `dof × per_dof` values over `space`.
+    /// An untrained memory of skill `skill` for θ of `dof × per_dof` values
+    /// over `space`, θ decoded by `dmp`.
     pub fn new(
         config: MemoryConfig,
         skill: &str,
         space: TaskSpace,
         dof: usize,
-        per_dof: usize,
+        dmp: &DmpConfig,
     ) -> Result<Self, MemoryError> {
+        let per_dof = dmp.params_per_dof();
+        if let Some(lead) = &config.lead {
+            lead.check().map_err(MemoryError::Lead)?;
+        }
         Ok(Self {
+            dmp: dmp.clone(),
             readout: Oselm::new(
                 config.hidden,
                 dof * per_dof,
@@ -90,6 +105,12 @@ impl SkillMemory {
             per_dof,
             version: 0,
         })
+    }
+
+    /// The DMP that decodes θ.
+    #[must_use]
+    pub fn dmp(&self) -> &DmpConfig {
+        &self.dmp
     }
 
     /// The task space.
@@ -139,17 +160,18 @@ impl SkillMemory {
         self.input.activations(task)
     }
 
-    /// The model as published to edges: input layer, β, version, and the
-    /// DMP `dmp` that decodes its θ.
+    /// The model as published to edges: input layer, β, version, the DMP
+    /// that decodes its θ and the lead.
     #[must_use]
-    pub fn snapshot(&self, dmp: &DmpConfig) -> ElmModel {
+    pub fn snapshot(&self) -> ElmModel {
         ElmModel {
             skill: self.skill.clone(),
             version: self.version,
             samples: self.readout.samples(),
             dof: self.dof,
             per_dof: self.per_dof,
-            dmp: dmp.clone(),
+            dmp: self.dmp.clone(),
+            lead: self.config.lead,
             input: self.input.clone(),
             beta: self.readout.beta().to_vec(),
             // Stamped by the learner service when it publishes.
@@ -158,14 +180,14 @@ impl SkillMemory {
         }
     }
 
-    /// θ = PS(τ).
+    /// θ = PS(τ), as played (the readout advanced by the lead, if any).
     pub fn predict(&self, task: &Task) -> Result<Theta, MemoryError> {
         let h = self.hidden(task)?;
-        Ok(Theta::from_values(
-            self.dof,
-            self.per_dof,
-            readout(self.readout.beta(), &h),
-        )?)
+        let theta = Theta::from_values(self.dof, self.per_dof, readout(self.readout.beta(), &h))?;
+        Ok(match &self.config.lead {
+            Some(lead) => lead.to_played(&self.dmp, task, &theta),
+            None => theta,
+        })
     }
 
     /// Learns one sample (τ, θ*) and bumps the version.
@@ -181,7 +203,13 @@ impl SkillMemory {
         // Re-validate finiteness through the constructor.
         Theta::from_values(self.dof, self.per_dof, theta.values().to_vec())?;
         let h = self.hidden(task)?;
-        self.readout.update(&h, theta.values());
+        match &self.config.lead {
+            Some(lead) => {
+                let aligned = lead.to_reference(&self.dmp, task, theta);
+                self.readout.update(&h, aligned.values());
+            }
+            None => self.readout.update(&h, theta.values()),
+        }
         self.version += 1;
         Ok(self.version)
     }
@@ -216,7 +244,7 @@ mod tests {
             "arm2",
             space,
             2,
-            22,
+            &DmpConfig::default(),
         )
         .expect("valid")
     }
@@ -251,9 +279,7 @@ mod tests {
         let p = m.predict(&Task(vec![s, l])).expect("in space");
         // The published snapshot predicts the same θ.
         assert_eq!(
-            m.snapshot(&DmpConfig::default())
-                .predict(&Task(vec![s, l]))
-                .expect("in space"),
+            m.snapshot().predict(&Task(vec![s, l])).expect("in space"),
             p
         );
         let t = target(s, l);
@@ -270,6 +296,50 @@ mod tests {
             "relative interpolation error {}",
             err / norm
         );
+    }
+
+    /// With a lead the memory learns θ shifted back and plays it shifted
+    /// forward: a task consolidated many times is predicted as its θ*
+    /// (its signal, away from the last `ticks` samples), the published model
+    /// predicts the same θ, and the lead is not a no-op on the readout.
+    #[test]
+    fn a_memory_with_a_lead_gives_back_what_it_learnt_as_played() {
+        use skillmem_shared::dmp::{DmpMap, Lead};
+        let lead = Lead {
+            seconds: 0.2,
+            period_s: 0.02,
+            fixed_s: 4.0,
+            duration_axis: None,
+        };
+        let mut m = memory(5);
+        m.config.lead = Some(lead);
+        let mut plain = memory(5);
+        let dmp = DmpConfig::default();
+        let map = DmpMap::new(&dmp, 200, 0.02).expect("valid");
+        let u: Vec<f64> = (0..200)
+            .map(|k| (k as f64 / 200.0 * std::f64::consts::PI).sin().powi(2))
+            .collect();
+        let mut theta = Theta::zeros(2, 22);
+        for j in 0..2 {
+            map.encode_dof(&u, theta.of_dof_mut(j));
+        }
+        let task = Task(vec![0.4, 1.0]);
+        for _ in 0..20 {
+            m.consolidate(&task, &theta).expect("valid");
+            plain.consolidate(&task, &theta).expect("valid");
+        }
+        let p = m.predict(&task).expect("in space");
+        assert_eq!(m.snapshot().predict(&task).expect("in space"), p);
+        assert_eq!(m.snapshot().lead, Some(lead));
+        let (mut got, mut want) = (vec![0.0; 200], vec![0.0; 200]);
+        map.decode_dof(p.of_dof(1), &mut got);
+        map.decode_dof(theta.of_dof(1), &mut want);
+        let err = (0..185)
+            .map(|k| (got[k] - want[k]).abs())
+            .fold(0.0, f64::max);
+        assert!(err < 0.05, "max error {err} of a signal of 1");
+        let raw = |mem: &SkillMemory| readout(mem.readout.beta(), &mem.hidden(&task).expect("in"));
+        assert_ne!(raw(&m), raw(&plain));
     }
 
     #[test]

@@ -168,7 +168,7 @@ fn a_hostile_peer_changes_nothing_the_edge_does() {
     for t in tasks(0, 4) {
         reference.train(&mut runner, &t).expect("train");
     }
-    let want = reference.memory().snapshot(&spec.dmp);
+    let want = reference.memory().snapshot();
     let got = result.snapshots.last().expect("a model");
     assert_eq!(got.version, 4);
     let bits = |b: &[f64]| b.iter().map(|x| x.to_bits()).collect::<Vec<_>>();

@@ -18,7 +18,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::dmp::{DmpConfig, Theta, ThetaError};
+use crate::dmp::{DmpConfig, Lead, Theta, ThetaError};
 use crate::task::{Task, TaskError, TaskSpace};
 
 /// The random input layer of an ELM.
@@ -115,6 +115,9 @@ pub struct ElmModel {
     pub per_dof: usize,
     /// The DMP that decodes the predicted θ.
     pub dmp: DmpConfig,
+    /// The memory's lead: its readout is θ in the reference's time, played
+    /// advanced by it ([`crate::dmp::Lead`]); none: θ as played (the paper's).
+    pub lead: Option<Lead>,
     /// Input layer.
     pub input: ElmInput,
     /// Readout β, column-major (N columns of H).
@@ -138,13 +141,13 @@ pub fn readout(beta: &[f64], h: &[f64]) -> Vec<f64> {
 }
 
 impl ElmModel {
-    /// θ = PS(τ).
+    /// θ = PS(τ), as played (advanced by the lead, if any).
     pub fn predict(&self, task: &Task) -> Result<Theta, ModelError> {
         let h = self.input.activations(task)?;
-        Ok(Theta::from_values(
-            self.dof,
-            self.per_dof,
-            readout(&self.beta, &h),
-        )?)
+        let theta = Theta::from_values(self.dof, self.per_dof, readout(&self.beta, &h))?;
+        Ok(match &self.lead {
+            Some(lead) => lead.to_played(&self.dmp, task, &theta),
+            None => theta,
+        })
     }
 }

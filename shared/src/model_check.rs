@@ -23,6 +23,9 @@ use crate::task::TaskSpace;
 pub const MAX_ABS_BETA: f64 = 1e9;
 /// Most hidden units accepted (the paper: 50).
 pub const MAX_HIDDEN: usize = 4096;
+
+/// Most lead a model may carry, s (a delay far beyond any loop's).
+pub const MAX_LEAD_S: f64 = 2.0;
 /// Most DMP basis functions accepted (the paper: 20).
 pub const MAX_BASIS: usize = 256;
 
@@ -130,6 +133,21 @@ impl ElmModel {
                 dmp.params_per_dof()
             ));
         }
+        if let Some(lead) = &self.lead {
+            lead.check().map_err(ModelRejection::Shape)?;
+            if lead.seconds > MAX_LEAD_S {
+                return shape(format!(
+                    "a lead of {} s, above {MAX_LEAD_S} s",
+                    lead.seconds
+                ));
+            }
+            if lead
+                .duration_axis
+                .is_some_and(|a| a >= expected.space.dim())
+            {
+                return shape("a lead's duration axis outside the task space".into());
+            }
+        }
         let input = &self.input;
         // The same axes and bounds; each axis' scale is the memory's own
         // representation (linear, log or log-reciprocal), which the model
@@ -186,6 +204,7 @@ mod tests {
             input: ElmInput::new(space(), 50, 7),
             beta: vec![0.5; 50 * 2 * dmp.params_per_dof()],
             dmp,
+            lead: None,
             learner: "learner-1".into(),
             session: 42,
         }
@@ -222,6 +241,38 @@ mod tests {
         let mut m = model();
         m.dmp.basis = 100_000;
         assert_eq!(reason(m), "shape");
+        // A lead: a sound one passes, a negative, huge or misplaced one not.
+        let lead = crate::dmp::Lead {
+            seconds: 0.3,
+            period_s: 0.02,
+            fixed_s: 4.0,
+            duration_axis: None,
+        };
+        let mut m = model();
+        m.lead = Some(lead);
+        assert_eq!(m.check(&expected(&s)), Ok(()));
+        for bad in [
+            crate::dmp::Lead {
+                seconds: -0.1,
+                ..lead
+            },
+            crate::dmp::Lead {
+                seconds: 10.0,
+                ..lead
+            },
+            crate::dmp::Lead {
+                period_s: f64::NAN,
+                ..lead
+            },
+            crate::dmp::Lead {
+                duration_axis: Some(2),
+                ..lead
+            },
+        ] {
+            let mut m = model();
+            m.lead = Some(bad);
+            assert_eq!(reason(m), "shape", "{bad:?}");
+        }
         let mut m = model();
         m.input = ElmInput::new(space(), 50, 8);
         assert_eq!(

@@ -22,8 +22,9 @@ use crate::msg::{ExecRequest, LoopTiming, PredictRequest, RolloutCommand, Rollou
 /// Version of the envelope and of every payload layout (2: rollout stats
 /// carry homing and the plant's delay; 3: rollout records carry chamber
 /// pressures; 4: models carry their learner and its session; 5: task axes
-/// carry their scale, linear or log; 6: or log-reciprocal, two inputs).
-pub const WIRE_VERSION: u8 = 6;
+/// carry their scale, linear or log; 6: or log-reciprocal, two inputs; 7:
+/// models carry the memory's lead).
+pub const WIRE_VERSION: u8 = 7;
 const MAGIC: [u8; 2] = *b"SK";
 const HEADER: usize = 4;
 

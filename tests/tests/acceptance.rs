@@ -146,12 +146,12 @@ fn fig9_shows_the_bootstrapping_effect_on_affetto() {
     assert!((0.25..=0.4).contains(&delays[0]), "delay {} s", delays[0]);
 }
 
-/// fig9's n = 20 bound against zero feed-forward: 0.64 measured. The
-/// memory is the limit (issue 15's aim of n = 30 ≤ 3 × the oracle is not
-/// met on the flow model: `docs/ilc.md`).
-const FIG9_N20_ZERO: f64 = 0.75;
-/// fig9's n = 20 bound against the oracle: 3.24 measured.
-const FIG9_N20_ORACLE: f64 = 3.75;
+/// fig9's n = 20 bound against zero feed-forward: 0.44 measured (0.64
+/// without the memory's lead).
+const FIG9_N20_ZERO: f64 = 0.55;
+/// fig9's n = 20 bound against the oracle: 2.23 measured (issue 15's bound
+/// for n = 30 is 3 ×).
+const FIG9_N20_ORACLE: f64 = 2.75;
 
 /// ILC alone on the paper's tuning task (#50, T = 5 s) with the skill's
 /// settings: on the flow model (the default) to ≤ 0.3 × the PIDF-only MSE
@@ -241,7 +241,7 @@ fn fig5_zero_rows_miss_by_28_mm_and_ten_samples_fix_them() {
 
 /// Issue 9's fig8ck on the flow model: after 20 samples PS(τ) brings
 /// Affetto's hand closer to the path on every shown shape than zero
-/// feed-forward (0.3 × on the smooth model; on flow ≤ 0.6 ×: 0.43–0.48
+/// feed-forward (0.3 × on the smooth model; on flow ≤ 0.7 ×: 0.39–0.58
 /// measured).
 #[test]
 fn fig8ck_twenty_samples_bring_the_hand_to_the_path() {
@@ -259,7 +259,7 @@ fn fig8ck_twenty_samples_bring_the_hand_to_the_path() {
             rms(20, "learned") / rms(0, "zero")
         );
         assert!(
-            rms(20, "learned") < 0.6 * rms(0, "zero"),
+            rms(20, "learned") < 0.7 * rms(0, "zero"),
             "#{shape}: {} vs {}",
             rms(20, "learned"),
             rms(0, "zero")

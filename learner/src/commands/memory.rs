@@ -143,7 +143,7 @@ impl MemoryArgs {
             candidates.len(),
             data.sets.len()
         ));
-        let aligner = if self.align.contains(&true) {
+        let lead = if self.align.contains(&true) {
             let spec = (skill.spec)(0);
             let delay_s = match self.align_delay_ms {
                 Some(ms) => ms / 1e3,
@@ -154,13 +154,13 @@ impl MemoryArgs {
                         .context("the delay probe found no response peak: give --align-delay-ms")?
                 }
             };
-            let a = skillmem_learner::align::Aligner::new(skill.plant, spec.dmp.clone(), delay_s);
+            let lead = (skill.lead)(delay_s);
             say(&format!(
                 "--align: {} control steps ({:.0} ms)",
-                a.ticks(),
+                lead.ticks(),
                 delay_s * 1e3
             ));
-            Some(a)
+            Some(lead)
         } else {
             None
         };
@@ -169,7 +169,7 @@ impl MemoryArgs {
             &data,
             &candidates,
             runners.as_ref(),
-            aligner.as_ref(),
+            lead.as_ref(),
             threads,
             &say,
         )?;

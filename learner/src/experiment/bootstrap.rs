@@ -100,6 +100,8 @@ pub struct BootstrapConfig {
     pub hidden: Option<usize>,
     /// Overrides the memory's ridge λ when set.
     pub ridge: Option<f64>,
+    /// Overrides the memory's lead, s, when set (0: none, θ as played).
+    pub lead_s: Option<f64>,
     /// Scales the skill's ILC gains (training and oracle) when set.
     pub ilc_gain_scale: Option<f64>,
     /// Sets the stop rule's floor margin (training tasks) when set.
@@ -124,6 +126,7 @@ impl BootstrapConfig {
             duration_scale: None,
             hidden: None,
             ridge: None,
+            lead_s: None,
             ilc_gain_scale: None,
             floor_margin: None,
             legacy_stop: false,
@@ -217,6 +220,7 @@ pub fn run_rep(
         let paper = crate::skill_memory::MemoryConfig::default();
         spec.memory.hidden = paper.hidden;
         spec.memory.ridge = paper.ridge;
+        spec.memory.lead = paper.lead;
     }
     if let Some(scale) = config.duration_scale {
         spec.space = spec
@@ -229,6 +233,9 @@ pub fn run_rep(
     }
     if let Some(r) = config.ridge {
         spec.memory.ridge = r;
+    }
+    if let Some(s) = config.lead_s {
+        spec.memory.lead = (s > 0.0).then(|| (figure.skill.lead)(s));
     }
     let mut runner = match recorder {
         Some(r) => r.runner(Some(rep), runners()),

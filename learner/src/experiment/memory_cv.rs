@@ -34,7 +34,7 @@ use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use skillmem_shared::dmp::Theta;
+use skillmem_shared::dmp::{Lead, Theta};
 use skillmem_shared::task::{AxisScale, Task, TaskAxis, TaskSpace};
 
 use super::bootstrap::{self, Figure, RunnerFactory};
@@ -259,8 +259,8 @@ pub struct Candidate {
     pub weight_scale: f64,
     /// θ centred on the training mean.
     pub centre: bool,
-    /// θ fitted in the reference's time ([`crate::align`]): each sample's θ*
-    /// delayed by the delay before the fit, each prediction advanced.
+    /// θ fitted in the reference's time ([`Lead`]): each sample's θ* delayed
+    /// by the lead before the fit, each prediction advanced.
     pub align: bool,
 }
 
@@ -416,11 +416,12 @@ pub fn score(
     data: &Dataset,
     candidates: &[Candidate],
     runners: &RunnerFactory<'_>,
-    aligner: Option<&crate::align::Aligner>,
+    lead: Option<&Lead>,
     threads: usize,
     progress: &(dyn Fn(&str) + Sync),
 ) -> anyhow::Result<Vec<Score>> {
-    let space = (figure.skill.spec)(0).space;
+    let spec = (figure.skill.spec)(0);
+    let (space, dmp) = (spec.space, spec.dmp);
     let test: Vec<Task> = data.test.iter().map(|c| c.task.clone()).collect();
     let pooled: Vec<&Converged> = data.sets.iter().flat_map(|s| s.2.iter()).collect();
     let n_sets = data.sets.len() + 1;
@@ -449,23 +450,23 @@ pub fn score(
                     })
                 };
             let mut scores = vec![play(None, nearest(&space, &train, &test))?];
-            let aligned: Option<Vec<Converged>> = aligner.map(|a| {
+            let aligned: Option<Vec<Converged>> = lead.map(|a| {
                 train
                     .iter()
                     .map(|c| Converged {
-                        theta: a.to_reference(&c.task, &c.theta),
+                        theta: a.to_reference(&dmp, &c.task, &c.theta),
                         ..(*c).clone()
                     })
                     .collect()
             });
             for c in candidates {
-                let thetas = match (c.align, aligner, &aligned) {
+                let thetas = match (c.align, lead, &aligned) {
                     (true, Some(a), Some(samples)) => {
                         let refs: Vec<&Converged> = samples.iter().collect();
                         c.fit_predict(&space, seed, &refs, &test)?
                             .iter()
                             .zip(&test)
-                            .map(|(theta, t)| a.from_reference(t, theta))
+                            .map(|(theta, t)| a.to_played(&dmp, t, theta))
                             .collect()
                     }
                     _ => c.fit_predict(&space, seed, &train, &test)?,
@@ -648,12 +649,15 @@ mod tests {
     fn the_skills_own_candidate_predicts_what_its_memory_learnt() {
         let spec = affetto_spec(42);
         let per = spec.dmp.params_per_dof();
+        // Unaligned, as the candidate below.
         let config = MemoryConfig {
             seed: 42,
+            lead: None,
             ..spec.memory
         };
         let mut memory =
-            SkillMemory::new(config, "affetto", spec.space.clone(), spec.dof, per).expect("valid");
+            SkillMemory::new(config, "affetto", spec.space.clone(), spec.dof, &spec.dmp)
+                .expect("valid");
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let mut samples = Vec::new();
         for _ in 0..12 {

@@ -69,9 +69,8 @@ impl LearnerService {
         timeout: Duration,
     ) -> anyhow::Result<Self> {
         let skill_name = NodeId::new(&skill.spec().name)?;
-        let dmp = skill.spec().dmp.clone();
         let session = new_session();
-        let mut first = skill.memory().snapshot(&dmp);
+        let mut first = skill.memory().snapshot();
         first.learner = id.to_string();
         first.session = session;
         let latest = Arc::new(Mutex::new(first));

@@ -222,7 +222,7 @@ fn run(
                         let (report, snapshot) = {
                             let mut s = lock(service.skill());
                             let report = s.finish_session_task(&task, &outcome, tag)?;
-                            (report, s.memory().snapshot(dmp))
+                            (report, s.memory().snapshot())
                         };
                         service.publish(snapshot.clone());
                         service.greet_new_edges(Duration::ZERO);

@@ -25,18 +25,24 @@
 //!   ([`AxisScale::LogReciprocal`]; the paper's linear input is
 //!   `--linear-input`): the feed-forward a task needs goes with powers of
 //!   1/T, and the 1.6 s test tasks lie where uniform sampling of T leaves
-//!   one training task in 30.
+//!   one training task in 30;
+//! * the memory's lead [`AFFETTO_LEAD_S`]: θ kept in the reference's time,
+//!   each θ* shifted back by the loop's delay before it is learnt and each
+//!   prediction forward before it is played ([`Lead`]): the lead is 13 % of
+//!   a 1.6 s rollout and 1 % of a 26.6 s one, and a memory that
+//!   interpolates θ between durations otherwise blends the two.
 //!
 //! On the `smooth` model the settings before it became the default were
-//! `k_P = 6` (the paper's factor), λ = 1e-4 and the paper's stop rule:
-//! `--model smooth --ilc-gain-scale 3 --ridge 1e-4 --legacy-stop`.
+//! `k_P = 6` (the paper's factor), λ = 1e-4, the paper's stop rule and no
+//! lead: `--model smooth --ilc-gain-scale 3 --ridge 1e-4 --legacy-stop
+//! --lead-ms 0`.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use skillmem_robots::kind::PlantKind;
 use skillmem_robots::robot::affetto::{AffettoRobot, MAX_DURATION_S, MIN_DURATION_S};
 use skillmem_robots::robot::shapes::ShapeFamily;
-use skillmem_shared::dmp::DmpConfig;
+use skillmem_shared::dmp::{DmpConfig, Lead};
 use skillmem_shared::task::{AxisScale, Task};
 
 use super::SkillDef;
@@ -52,6 +58,10 @@ pub const AFFETTO_TOLERANCE_PCT2: f64 = 0.05;
 
 /// The memory's ridge λ on Affetto (module doc).
 pub const AFFETTO_RIDGE: f64 = 1.0;
+
+/// The memory's lead, s: the skill's delay probe on the flow model (10
+/// control steps; module doc).
+pub const AFFETTO_LEAD_S: f64 = 1.0 / 3.0;
 
 /// The ILC's k_P on every joint, kPa per % of range (module doc).
 pub const AFFETTO_KP: f64 = 2.0;
@@ -91,6 +101,7 @@ pub fn affetto_spec(seed: u64) -> SkillSpec {
         memory: MemoryConfig {
             seed,
             ridge: AFFETTO_RIDGE,
+            lead: Some(lead(AFFETTO_LEAD_S)),
             ..MemoryConfig::default()
         },
         // The delay probe's task: shape #50 at the shortest duration (a bump
@@ -128,4 +139,18 @@ pub const AFFETTO: SkillDef = SkillDef {
     test_set,
     mse_unit: "%²",
     test_set_text: "shapes #1, #50, #100 × durations 1.6, 8, 20 s (9 tasks)",
+    lead,
 };
+
+/// A memory lead of `seconds` on Affetto's rollouts: 30 Hz, the task's
+/// duration (axis 1) between two rests.
+#[must_use]
+pub fn lead(seconds: f64) -> Lead {
+    let robot = AffettoRobot::default();
+    Lead {
+        seconds,
+        period_s: robot.params().control_period_s,
+        fixed_s: 2.0 * robot.path.rest_duration_s,
+        duration_axis: Some(1),
+    }
+}

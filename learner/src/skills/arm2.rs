@@ -21,7 +21,7 @@ use rand_chacha::ChaCha8Rng;
 use skillmem_robots::kind::PlantKind;
 use skillmem_robots::robot::arm2::Arm2Robot;
 use skillmem_robots::robot::shapes::ShapeFamily;
-use skillmem_shared::dmp::DmpConfig;
+use skillmem_shared::dmp::{DmpConfig, Lead};
 use skillmem_shared::task::Task;
 
 use super::SkillDef;
@@ -103,4 +103,19 @@ pub const ARM2: SkillDef = SkillDef {
     test_set,
     mse_unit: "rad²",
     test_set_text: "shapes #1, #25, #50, #75, #100 × loads 0, 1, 2 kg (15 tasks)",
+    lead,
 };
+
+/// A memory lead of `seconds` on arm2's rollouts: their fixed length at the
+/// control period (arm2's tasks have no duration axis).
+#[must_use]
+pub fn lead(seconds: f64) -> Lead {
+    let robot = Arm2Robot::default();
+    let period_s = robot.control_period_s();
+    Lead {
+        seconds,
+        period_s,
+        fixed_s: robot.control_samples() as f64 * period_s,
+        duration_axis: None,
+    }
+}

@@ -11,6 +11,7 @@ pub mod arm2;
 
 use rand_chacha::ChaCha8Rng;
 use skillmem_robots::kind::PlantKind;
+use skillmem_shared::dmp::Lead;
 use skillmem_shared::task::Task;
 use thiserror::Error;
 
@@ -33,6 +34,9 @@ pub struct SkillDef {
     pub mse_unit: &'static str,
     /// The test set in words, for reports.
     pub test_set_text: &'static str,
+    /// A memory lead of the argument's seconds on this skill's rollouts
+    /// ([`skillmem_shared::dmp::Lead`]: their control period and length).
+    pub lead: fn(f64) -> Lead,
 }
 
 /// Every skill this build knows.

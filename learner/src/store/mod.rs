@@ -31,6 +31,7 @@ use std::fs::File;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+use skillmem_shared::dmp::DmpConfig;
 use skillmem_shared::task::TaskSpace;
 use thiserror::Error;
 
@@ -126,6 +127,11 @@ pub struct Meta {
     pub per_dof: usize,
     /// The task space.
     pub space: TaskSpace,
+    /// The DMP that decodes θ (absent in directories from before the
+    /// memory's lead: their memories have none, and the DMP's shape is
+    /// `per_dof`).
+    #[serde(default)]
+    pub dmp: Option<DmpConfig>,
 }
 
 impl Meta {
@@ -139,6 +145,7 @@ impl Meta {
             dof: memory.dof(),
             per_dof: memory.per_dof(),
             space: memory.space().clone(),
+            dmp: Some(memory.dmp().clone()),
         }
     }
 
@@ -164,7 +171,11 @@ impl Meta {
         same(path, "memory", &self.memory, &wanted.memory)?;
         same(path, "dof", &self.dof, &wanted.dof)?;
         same(path, "per_dof", &self.per_dof, &wanted.per_dof)?;
-        same(path, "space", &self.space, &wanted.space)
+        same(path, "space", &self.space, &wanted.space)?;
+        match (&self.dmp, &wanted.dmp) {
+            (Some(stored), Some(wanted)) => same(path, "dmp", stored, wanted),
+            _ => Ok(()),
+        }
     }
 }
 
@@ -563,18 +574,16 @@ pub fn inspect(
 /// # Errors
 /// The meta's settings are invalid.
 pub fn fresh_state(meta: &Meta) -> Result<State, StoreError> {
-    let memory = SkillMemory::new(
-        meta.memory,
-        &meta.skill,
-        meta.space.clone(),
-        meta.dof,
-        meta.per_dof,
-    )
-    .map_err(|e| StoreError::Corrupt {
-        path: PathBuf::from("meta.json"),
-        offset: 0,
-        what: e.to_string(),
-    })?;
+    let dmp = meta.dmp.clone().unwrap_or_else(|| DmpConfig {
+        basis: meta.per_dof.saturating_sub(2),
+        ..DmpConfig::default()
+    });
+    let memory = SkillMemory::new(meta.memory, &meta.skill, meta.space.clone(), meta.dof, &dmp)
+        .map_err(|e| StoreError::Corrupt {
+            path: PathBuf::from("meta.json"),
+            offset: 0,
+            what: e.to_string(),
+        })?;
     Ok(State {
         memory,
         delays: DelayHistory::default(),

@@ -4,11 +4,12 @@
 //! File layout (`DIR/snapshot-<records, 20 digits>.bin`):
 //!
 //! ```text
-//! "SKS3" ‖ crc32(payload) (u32 LE) ‖ len (u64 LE) ‖ payload = bincode(Snapshot)
+//! "SKS4" ‖ crc32(payload) (u32 LE) ‖ len (u64 LE) ‖ payload = bincode(Snapshot)
 //! ```
 //!
 //! (SKS2 since task axes carry their scale, SKS3 since a snapshot holds the
-//! floors of [`crate::floor`]; an older snapshot is skipped as not this
+//! floors of [`crate::floor`], SKS4 since the memory holds its DMP and lead;
+//! an older snapshot is skipped as not this
 //! format, and the journal replays its entries instead.)
 //!
 //! A snapshot is written to `*.tmp`, flushed, renamed over its final name and
@@ -29,7 +30,7 @@ use crate::delay::DelayHistory;
 use crate::floor::FloorHistory;
 use crate::skill_memory::SkillMemory;
 
-const MAGIC: &[u8; 4] = b"SKS3";
+const MAGIC: &[u8; 4] = b"SKS4";
 const HEADER: usize = 16;
 /// Snapshots kept on disk.
 pub const KEEP: usize = 2;

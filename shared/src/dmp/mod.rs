@@ -34,6 +34,7 @@ mod basis;
 mod cache;
 mod config;
 mod integrate;
+mod lead;
 mod map;
 mod theta;
 
@@ -41,5 +42,6 @@ pub use basis::Basis;
 pub use cache::MapCache;
 pub use config::{DmpConfig, DmpConfigError};
 pub use integrate::integrate;
+pub use lead::{shift, Lead};
 pub use map::DmpMap;
 pub use theta::{Theta, ThetaError};
