@@ -65,7 +65,7 @@ pub struct MemoryArgs {
     #[arg(long, value_delimiter = ',', default_value = "false,true")]
     centre: Vec<bool>,
     /// Fit θ in the reference's time (each θ* delayed by the delay, each
-    /// prediction advanced; `learner/src/align.rs`): false, true, or both.
+    /// prediction advanced; `shared/src/dmp/lead.rs`): false, true, or both.
     #[arg(long, value_delimiter = ',', default_value = "false")]
     align: Vec<bool>,
     /// The delay --align shifts by, ms [default: the skill's probe on the

@@ -19,7 +19,7 @@
 //! Anti-windup: the integrator does not integrate while the output is
 //! saturated in the direction the error pushes (conditional integration),
 //! and `|k_I ∫e|` never exceeds `u_max`; a NaN input commands 0 N·m and is
-//! not integrated (`tests/actuator_limits.rs`). Units for arm2: rad in, N·m out;
+//! not integrated (`edge/robots/tests/actuator_limits.rs`). Units for arm2: rad in, N·m out;
 //! defaults `k_P = 80 / 40 N·m/rad`, `k_I = 50 / 25 N·m/(rad·s)`,
 //! `k_D = 10 / 5 N·m·s/rad`, `u_max = 60 N·m`, run at 1 kHz.
 
