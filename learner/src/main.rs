@@ -309,7 +309,8 @@ struct BootstrapArgs {
     #[arg(long, value_name = "M")]
     floor_margin: Option<f64>,
     /// The stop rule before issue 15: 3 rollouts without 1 % progress, no
-    /// floor rule (the skills' default is 2 without 3 % and a floor margin of 0.25);
+    /// floor rule (the skills' default is 2 without 3 % and a floor margin:
+    /// arm2 0.25, Affetto 0.5);
     /// --patience, --min-gain and --floor-margin apply after it.
     #[arg(long)]
     legacy_stop: bool,

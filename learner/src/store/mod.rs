@@ -2,11 +2,11 @@
 //! when it crashes, and how it comes back.
 //!
 //! A skill's durable state is its memory PS(τ) (the OS-ELM's β and P, the
-//! version) and its delay history. Every change of it is an [`Entry`] of the
+//! version), its delay history and its floor history. Every change of it is an [`Entry`] of the
 //! [`journal`], appended and flushed to disk *before* the change is made in
 //! memory and before the model version that contains it is published (the
 //! learner publishes after [`crate::skill::Skill::finish_task`] returns).
-//! Every [`DEFAULT_SNAPSHOT_EVERY`] samples a [`snapshot`] of the whole state
+//! Every [`DEFAULT_SNAPSHOT_EVERY`] journal entries a [`snapshot`] of the whole state
 //! is written atomically. Start-up is: the newest valid snapshot, then the
 //! journal's entries after it replayed through the same code that made them
 //! ([`apply`]), a torn last record dropped with a warning. The OS-ELM's
