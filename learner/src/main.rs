@@ -91,18 +91,18 @@ enum Command {
     Train {
         #[command(flatten)]
         service: ServiceArgs,
-        /// Training samples.
-        #[arg(long, default_value_t = 8)]
-        samples: usize,
-        /// Seed of the tasks and the memory.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Edges to wait for before training.
-        #[arg(long, default_value_t = 1)]
-        min_edges: usize,
-        /// How long to wait for them, s.
-        #[arg(long, default_value_t = 60)]
-        wait_s: u64,
+        /// Training samples [default: 8, or the file's].
+        #[arg(long)]
+        samples: Option<usize>,
+        /// Seed of the tasks and the memory [default: 1, or the file's].
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Edges to wait for before training [default: 1, or the file's].
+        #[arg(long)]
+        min_edges: Option<usize>,
+        /// How long to wait for them, s [default: 60, or the file's].
+        #[arg(long)]
+        wait_s: Option<u64>,
         /// Keep serving after the session (until Ctrl-C).
         #[arg(long)]
         keep_serving: bool,
@@ -199,22 +199,25 @@ enum Bench {
 
 #[derive(clap::Args, Clone)]
 struct ServiceArgs {
-    /// Learner configuration file (TOML, see deploy/learner.toml); replaces the flags below.
+    /// Learner configuration file (TOML, see deploy/learner.toml); the flags
+    /// below override it, field by field.
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Learner name.
-    #[arg(long, default_value = "learner-1")]
-    id: NodeId,
-    /// Skill to serve (arm2 or affetto).
-    #[arg(long, default_value = "arm2")]
-    skill: String,
-    /// zenoh endpoint to listen on (repeatable).
-    #[arg(long, default_values_t = vec!["tcp/127.0.0.1:7447".to_string()])]
+    /// Learner name [default: learner-1, or the file's].
+    #[arg(long)]
+    id: Option<NodeId>,
+    /// Skill to serve, arm2 or affetto [default: arm2, or the file's].
+    #[arg(long)]
+    skill: Option<String>,
+    /// zenoh endpoint to listen on (repeatable) [default: tcp/127.0.0.1:7447,
+    /// or the file's].
+    #[arg(long)]
     listen: Vec<String>,
-    /// zenoh endpoint to connect to (repeatable).
+    /// zenoh endpoint to connect to (repeatable) [default: none, or the file's].
     #[arg(long)]
     connect: Vec<String>,
-    /// A zenoh JSON5 configuration file (deploy/zenoh/*.json5) instead of the flags.
+    /// A zenoh JSON5 configuration file (deploy/zenoh/*.json5) instead of the
+    /// endpoints.
     #[arg(long)]
     zenoh_config: Option<PathBuf>,
     /// The durable skill memory: every consolidated sample journalled here
@@ -225,16 +228,29 @@ struct ServiceArgs {
 }
 
 impl ServiceArgs {
-    fn zenoh(&self) -> ZenohConfig {
-        let mut z = ZenohConfig::loopback(0, &[]);
-        z.listen = self.listen.clone();
-        z.connect = self.connect.clone();
-        z.config_file = self.zenoh_config.clone();
+    /// `base` (the file's, or the default) with the flags given over it.
+    fn zenoh(&self, mut z: ZenohConfig) -> ZenohConfig {
+        if !self.listen.is_empty() {
+            z.listen = self.listen.clone();
+        }
+        if !self.connect.is_empty() {
+            z.connect = self.connect.clone();
+        }
         if self.zenoh_config.is_some() {
-            z.listen.clear();
+            z.config_file = self.zenoh_config.clone();
+            if self.listen.is_empty() {
+                z.listen.clear();
+            }
         }
         z
     }
+}
+
+/// The learner's zenoh endpoints without a file: listen on 7447, connect nowhere.
+fn default_zenoh() -> ZenohConfig {
+    let mut z = ZenohConfig::loopback(0, &[]);
+    z.listen = vec!["tcp/127.0.0.1:7447".to_string()];
+    z
 }
 
 /// The flags of a bootstrapping experiment (fig7).
@@ -492,38 +508,46 @@ fn shutdown_flag() -> anyhow::Result<Arc<AtomicBool>> {
     Ok(flag)
 }
 
-/// What a learner service runs with: from its flags or its configuration file.
+/// What a learner service runs with: its configuration file (or the
+/// defaults), with the flags given over it.
 struct Settings {
     id: NodeId,
     skill: &'static SkillDef,
     zenoh: ZenohConfig,
-    /// The file's `[session]`, if a file was given.
-    session: Option<SessionConfig>,
+    /// The file's `[session]`, or the defaults.
+    session: SessionConfig,
     memory: Option<PathBuf>,
 }
 
-/// The service's settings; `--memory` also overrides a file's `memory_dir`.
+/// The service's settings: the file's fields, each flag given overriding
+/// its field.
 fn service_settings(args: &ServiceArgs) -> anyhow::Result<Settings> {
-    match &args.config {
-        Some(path) => {
-            let c = LearnerConfig::load(path)?;
-            let skill = skills::find(c.skill.as_str())?;
-            Ok(Settings {
-                id: c.id,
-                skill,
-                zenoh: c.zenoh,
-                session: Some(c.session),
-                memory: args.memory.clone().or(c.memory_dir),
-            })
-        }
-        None => Ok(Settings {
-            id: args.id.clone(),
-            skill: skills::find(&args.skill)?,
-            zenoh: args.zenoh(),
-            session: None,
-            memory: args.memory.clone(),
-        }),
-    }
+    let file = args
+        .config
+        .as_deref()
+        .map(LearnerConfig::load)
+        .transpose()?;
+    let skill = match (&args.skill, &file) {
+        (Some(name), _) => skills::find(name)?,
+        (None, Some(c)) => skills::find(c.skill.as_str())?,
+        (None, None) => skills::find("arm2")?,
+    };
+    let id = match (&args.id, &file) {
+        (Some(id), _) => id.clone(),
+        (None, Some(c)) => c.id.clone(),
+        (None, None) => NodeId::new("learner-1")?,
+    };
+    let (zenoh, session, memory_dir) = match file {
+        Some(c) => (c.zenoh, c.session, c.memory_dir),
+        None => (default_zenoh(), SessionConfig::default(), None),
+    };
+    Ok(Settings {
+        id,
+        skill,
+        zenoh: args.zenoh(zenoh),
+        session,
+        memory: args.memory.clone().or(memory_dir),
+    })
 }
 
 /// The skill's spec for `serve`: a memory directory keeps the settings it
@@ -777,10 +801,12 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                     )
                 })
                 .transpose()?;
-            let (samples, seed, min_edges, wait_s) = match settings.session {
-                Some(s) => (s.samples, s.seed, s.min_edges, s.wait_s),
-                None => (samples, seed, min_edges, wait_s),
-            };
+            let s = &settings.session;
+            let samples = samples.unwrap_or(s.samples);
+            let seed = seed.unwrap_or(s.seed);
+            let min_edges = min_edges.unwrap_or(s.min_edges);
+            let wait_s = wait_s.unwrap_or(s.wait_s);
+            anyhow::ensure!(min_edges >= 1, "--min-edges must be at least 1");
             let service = start_service(&settings, (settings.skill.spec)(seed))?;
             let live = service
                 .link()
