@@ -7,16 +7,14 @@
 //! ```
 //!
 //! **Where to measure it.** Re-estimated on every ILC iteration it collapses as
-//! the tracking improves — the feed-forward removes the very lag it measures
-//! (363 → 132 → 33 → 0 ms over four iterations on the pneumatic prototype),
-//! the shift in the ILC update no longer matches the plant, and ILC stalls
-//! (ARCHITECTURE.md, "Affetto: decisions"). On arm2 with the brief's PID (D on the drive's velocity)
-//! it returns 100–120 ms on a PID-only rollout, where the input → output
-//! delay is 80–160 ms, growing with the load, and fig7 with the delay fixed at
-//! 100 or 120 ms ends 1.5–8× worse than with the per-task input → output
-//! delay (`learner/examples/arm2_delay.rs`, `ARCHITECTURE.md`). With the former PID
-//! (D on q̃̇ − q̇_a) it returned 0: the reference velocity acted as a
-//! velocity feed-forward inside the feedback and removed the lag.
+//! the tracking improves — the feed-forward removes the very lag it measures,
+//! the shift in the ILC update no longer matches the plant, and ILC stalls.
+//! On arm2 it measures the closed loop's tracking lag, not the plant's
+//! input → output delay, which grows with the load; with a PID whose D term
+//! acts on q̃̇ − q̇_a it measures nothing at all (the reference velocity then
+//! acts as a velocity feed-forward inside the feedback). ARCHITECTURE.md
+//! ("Decisions where the brief left room", "Affetto: decisions") has the
+//! measurements, and `learner/examples/arm2_delay.rs` repeats them.
 //!
 //! So the ILC uses the **input → output delay** ([`io_delay`]): the lag between
 //! the change of u_ffwd and the change of q from one rollout to the next. It

@@ -1,10 +1,11 @@
 //! Pacing of the control loop: absolute deadlines or back to back.
 //!
 //! Realtime: deadline `d_k = t₀ + k·T`; wait by sleeping until `d_k − SPIN_US`
-//! and spinning to `d_k` (the sleep alone wakes up to ~100 µs late on a
-//! loaded machine). Spinning the whole period is worse, not better: a
-//! SCHED_FIFO thread that never sleeps is throttled by the kernel
-//! (`sched_rt_runtime_us`, 950 ms per s), measured here as 53 ms stalls. The period error of tick k is `wake_k − d_k`. When a tick
+//! and spinning to `d_k` (the sleep alone wakes up late on a loaded
+//! machine). Spinning the whole period is worse, not better: a SCHED_FIFO
+//! thread that never sleeps is throttled by the kernel
+//! (`sched_rt_runtime_us`; ARCHITECTURE.md has the stalls measured). The
+//! period error of tick k is `wake_k − d_k`. When a tick
 //! ends after `d_{k+1}` it is an overrun; when the loop is more than one
 //! period behind, the schedule restarts from now instead of bursting.
 

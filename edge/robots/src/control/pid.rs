@@ -13,8 +13,8 @@
 //! The default is the brief's law: the D term damps the drive's measured
 //! velocity only. With the error's rate instead, the reference velocity acts
 //! as a velocity feed-forward inside the feedback: PID alone then tracks
-//! shape #50 at 0 kg to 6.7 mm RMS instead of 30.7 mm, and most of the
-//! problem the paper studies disappears (`ARCHITECTURE.md`).
+//! several times better, and most of the problem the paper studies
+//! disappears (`ARCHITECTURE.md` has the measurement).
 //!
 //! Anti-windup: the integrator does not integrate while the output is
 //! saturated in the direction the error pushes (conditional integration),
