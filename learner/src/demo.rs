@@ -21,11 +21,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use skillmem_shared::msg::NodeId;
-use skillmem_shared::task::Task;
 use skillmem_transport::{Node, ZenohConfig};
 
 use crate::record::Recorder;
@@ -158,8 +155,7 @@ pub fn run(cfg: &DemoConfig) -> anyhow::Result<DemoSummary> {
     // Version 0, the untrained memory: θ = 0, i.e. zero feed-forward.
     let untrained = service.latest();
 
-    let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0xDE40);
-    let tasks: Vec<Task> = (0..cfg.samples).map(|_| (ARM2.sample)(&mut rng)).collect();
+    let tasks = crate::seeds::session_tasks(cfg.seed, cfg.samples, ARM2.sample);
     let bar = ProgressBar::new(cfg.samples as u64);
     bar.set_style(
         ProgressStyle::with_template(

@@ -27,6 +27,7 @@ pub mod oselm;
 pub mod plot;
 pub mod record;
 pub mod runner;
+pub mod seeds;
 pub mod service;
 pub mod skill;
 pub mod skill_memory;

@@ -23,7 +23,6 @@ mod commands;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
-use rand::SeedableRng;
 use skillmem_edge::cli::RunArgs;
 use skillmem_learner::config::{LearnerConfig, SessionConfig};
 use skillmem_learner::demo::{self, DemoConfig};
@@ -817,8 +816,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                 live.len()
             );
             service.greet_new_edges(Duration::ZERO);
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x7A1);
-            let tasks: Vec<Task> = (0..samples).map(|_| (skill.sample)(&mut rng)).collect();
+            let tasks = skillmem_learner::seeds::session_tasks(seed, samples, skill.sample);
             let left = skillmem_learner::service::session::remaining(&service, seed, tasks.clone());
             if left.len() < samples {
                 eprintln!(

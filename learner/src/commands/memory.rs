@@ -101,6 +101,10 @@ impl MemoryArgs {
             samples: self.samples.unwrap_or(figure.samples),
             law: format!("{:?}", law.unwrap_or((skill.spec)(0).ilc.law)),
             gain_scale: self.ilc_gain_scale,
+            gains: format!(
+                "{:?}",
+                (skill.spec)(0).ilc.gains.scaled(self.ilc_gain_scale)
+            ),
         };
         let say = |m: &str| eprintln!("memory: {m}");
         let data = memory_cv::dataset(

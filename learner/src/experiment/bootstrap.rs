@@ -47,8 +47,6 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Context;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use skillmem_shared::dmp::Theta;
 use skillmem_shared::task::{AxisScale, Task};
 
@@ -162,14 +160,7 @@ pub struct BootstrapResult {
     pub reps: Vec<RepResult>,
 }
 
-/// SplitMix64: derives well-spread repetition seeds from one master seed.
-#[must_use]
-pub fn splitmix64(x: u64) -> u64 {
-    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+pub use crate::seeds::{rep_seed, splitmix64, task_order};
 
 fn mean(x: &[f64]) -> f64 {
     x.iter().sum::<f64>() / x.len().max(1) as f64
@@ -266,20 +257,6 @@ pub fn run_rep(
         tasks,
         final_test: last,
     })
-}
-
-/// The seed of repetition `rep` under master seed `master`: its memory's
-/// hidden weights and, through [`task_order`], its training tasks.
-#[must_use]
-pub fn rep_seed(master: u64, rep: usize) -> u64 {
-    splitmix64(master.wrapping_add(rep as u64))
-}
-
-/// The generator of a repetition's training tasks (drawn with the skill's
-/// `sample`, one after the other).
-#[must_use]
-pub fn task_order(rep_seed: u64) -> ChaCha8Rng {
-    ChaCha8Rng::seed_from_u64(rep_seed ^ 0x5EED_7A5C)
 }
 
 /// The stall rule before issue 15 (`--legacy-stop`): 3 rollouts without

@@ -69,6 +69,11 @@ pub struct DataKey {
     pub law: String,
     /// The factor on the skill's ILC gains (1: the skill's).
     pub gain_scale: f64,
+    /// The gains the samples were converged with, in words (the skill's
+    /// times `gain_scale`): a cache made before the skill's gains changed
+    /// is not taken for one made after.
+    #[serde(default)]
+    pub gains: String,
 }
 
 /// The cross-validation data.

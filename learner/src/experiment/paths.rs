@@ -13,14 +13,12 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Context;
-use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use skillmem_robots::robot::Robot;
 use skillmem_shared::dmp::Theta;
 use skillmem_shared::signal::Signal;
 use skillmem_shared::task::Task;
 
-use super::bootstrap::splitmix64;
 use super::local::LocalRunner;
 use crate::plot::paths::{PathCell, PathsChart};
 use crate::runner::RolloutRunner;
@@ -85,7 +83,7 @@ fn rms(a: &[(f64, Vec<f64>)], b: &[(f64, Vec<f64>)]) -> f64 {
 pub fn run<R: Robot>(p: PathSpec<'_, R>) -> anyhow::Result<Vec<Panel>> {
     let spec = p.spec;
     let mut runner = LocalRunner::new(p.robot, spec.dmp.clone());
-    let mut order = ChaCha8Rng::seed_from_u64(splitmix64(p.seed) ^ 0x5EED_7A5C);
+    let mut order = crate::seeds::task_order(crate::seeds::rep_seed(p.seed, 0));
     let zero = Theta::zeros(spec.dof, spec.dmp.params_per_dof());
     let mut skill = Skill::new(spec)?;
     let mut panels = Vec::new();
