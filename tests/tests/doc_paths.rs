@@ -3,18 +3,18 @@
 //!
 //! Scans the sources, docs and deployment files of the clone for words that
 //! start with one of the top-level folders (`docs/`, `edge/`, `learner/`,
-//! `shared/`, `deploy/`, `tests/`, `fuzz/`, `.ci/`) and checks that each
+//! `shared/`, `deploy/`, `tests/`, `.ci/`) and checks that each
 //! names a file or folder. Globs and placeholders (`*`, `<…>`, `{…}`) are
 //! skipped, and so are paths under a folder a build, a run or the fuzzer
 //! makes (`out`, `target`, `memory`, the fuzzer's corpus and artifacts).
 
 use std::path::{Path, PathBuf};
 
-const ROOTS: [&str; 8] = [
-    "docs/", "edge/", "learner/", "shared/", "deploy/", "tests/", "fuzz/", ".ci/",
+const ROOTS: [&str; 7] = [
+    "docs/", "edge/", "learner/", "shared/", "deploy/", "tests/", ".ci/",
 ];
 const EXTENSIONS: [&str; 7] = ["rs", "md", "toml", "py", "json5", "sh", "yml"];
-/// Folders a build, a run or the fuzzer makes (`fuzz/corpus`, `fuzz/artifacts`).
+/// Folders a build, a run or the fuzzer makes (`tests/fuzz/corpus`, `tests/fuzz/artifacts`).
 const SKIP_DIRS: [&str; 7] = [
     "target",
     "out",
