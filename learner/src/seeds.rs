@@ -1,6 +1,8 @@
-//! Seeds: the one derivation of a run's memory seed and training tasks from
-//! its `--seed`, shared by `train`, `demo` and every experiment, so that the
-//! same seed draws the same tasks everywhere.
+//! Seeds: the one derivation of a run's training tasks from its `--seed`,
+//! shared by `train`, `demo` and every experiment, so that the same seed
+//! draws the same tasks everywhere. (The memory's weight seed is
+//! [`rep_seed`] in the experiments and `--seed` itself in a session, whose
+//! memory directory keeps it in `meta.json`.)
 //!
 //! Repetition r of master seed s has the seed `s_r = splitmix64(s + r)`
 //! ([`rep_seed`]); its training tasks come from ChaCha8 seeded with

@@ -340,6 +340,17 @@ mod tests {
         assert!(err < 0.05, "max error {err} of a signal of 1");
         let raw = |mem: &SkillMemory| readout(mem.readout.beta(), &mem.hidden(&task).expect("in"));
         assert_ne!(raw(&m), raw(&plain));
+        // What it learnt is θ* delayed: the readout's signal peaks the lead's
+        // 10 samples after θ*'s (at 100 of 200).
+        let stored = Theta::from_values(2, 22, raw(&m)).expect("finite");
+        let mut s = vec![0.0; 200];
+        map.decode_dof(stored.of_dof(0), &mut s);
+        let peak = |v: &[f64]| (0..200).max_by(|&a, &b| v[a].total_cmp(&v[b])).unwrap_or(0);
+        let (late, at) = (peak(&s), peak(&want));
+        assert!(
+            (at + 7..=at + 13).contains(&late),
+            "peak at {late}, θ*'s at {at}"
+        );
     }
 
     #[test]

@@ -1,7 +1,8 @@
 //! The learner's flags override its configuration file, field by field, as
 //! the edge's do: `train --config deploy/learner.toml --samples 2` trains 2
 //! samples (the file says 8), on the endpoints and memory directory the
-//! flags give.
+//! flags give, and the fields no flag gives are the file's (here its seed,
+//! set to 5 in a copy of the shipped file).
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -24,7 +25,14 @@ fn train_flags_override_the_configuration_file() {
     let _edge = EdgeProcesses::spawn(&program, "edge-", 1, port + 1, port, "max").expect("edge");
     let memory = std::env::temp_dir().join(format!("skillmem-config-flags-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&memory);
-    let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy/learner.toml");
+    let shipped = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy/learner.toml"),
+    )
+    .expect("deploy/learner.toml");
+    assert!(shipped.contains("\nseed = 1\n"), "{shipped}");
+    let config =
+        std::env::temp_dir().join(format!("skillmem-config-flags-{}.toml", std::process::id()));
+    std::fs::write(&config, shipped.replace("\nseed = 1\n", "\nseed = 5\n")).expect("write");
     let mut child = Command::new(exe())
         .arg("train")
         .arg("--config")
@@ -57,7 +65,12 @@ fn train_flags_override_the_configuration_file() {
         "the flag's 2 samples, not the file's 8"
     );
     assert_eq!(inspection.meta.skill, "arm2", "the file's skill");
+    assert_eq!(
+        inspection.meta.memory.seed, 5,
+        "the file's seed, no flag gave one"
+    );
     let _ = std::fs::remove_dir_all(&memory);
+    let _ = std::fs::remove_file(&config);
 }
 
 #[test]

@@ -26,6 +26,11 @@ pub const MAX_HIDDEN: usize = 4096;
 
 /// Most lead a model may carry, s (a delay far beyond any loop's).
 pub const MAX_LEAD_S: f64 = 2.0;
+/// Shortest control period a model's lead may assume, s (10 kHz).
+pub const MIN_LEAD_PERIOD_S: f64 = 1e-4;
+/// Most samples of the rollouts a model's lead shifts (Affetto's longest
+/// task has 828 at 30 Hz, arm2's 200).
+pub const MAX_LEAD_SAMPLES: usize = 100_000;
 /// Most DMP basis functions accepted (the paper: 20).
 pub const MAX_BASIS: usize = 256;
 
@@ -147,6 +152,19 @@ impl ElmModel {
             {
                 return shape("a lead's duration axis outside the task space".into());
             }
+            // The longest rollout the lead would decode and fit (a DMP map
+            // of that many samples per prediction): bounded, as the basis is.
+            let motion = lead
+                .duration_axis
+                .and_then(|a| expected.space.axes().get(a))
+                .map_or(0.0, |axis| axis.high.max(0.0));
+            let len = (lead.fixed_s + motion) / lead.period_s;
+            if !(lead.period_s >= MIN_LEAD_PERIOD_S && len <= MAX_LEAD_SAMPLES as f64) {
+                return shape(format!(
+                    "a lead over rollouts of {len:.0} samples of {} s (at most {MAX_LEAD_SAMPLES} of ≥ {MIN_LEAD_PERIOD_S} s)",
+                    lead.period_s
+                ));
+            }
         }
         let input = &self.input;
         // The same axes and bounds; each axis' scale is the memory's own
@@ -266,6 +284,14 @@ mod tests {
             },
             crate::dmp::Lead {
                 duration_axis: Some(2),
+                ..lead
+            },
+            crate::dmp::Lead {
+                period_s: 1e-300,
+                ..lead
+            },
+            crate::dmp::Lead {
+                fixed_s: 1e300,
                 ..lead
             },
         ] {

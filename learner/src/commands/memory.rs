@@ -68,8 +68,8 @@ pub struct MemoryArgs {
     /// prediction advanced; `shared/src/dmp/lead.rs`): false, true, or both.
     #[arg(long, value_delimiter = ',', default_value = "false")]
     align: Vec<bool>,
-    /// The delay --align shifts by, ms [default: the skill's probe on the
-    /// plant's test set].
+    /// The delay --align shifts by, ms [default: the skill's delay probe on
+    /// its probe task; arm2 has none: give it].
     #[arg(long)]
     align_delay_ms: Option<f64>,
     /// Worker threads (default: all cores).
@@ -155,7 +155,7 @@ impl MemoryArgs {
                     let mut runner = runners();
                     skillmem_learner::skill::Skill::measure_probe(&spec, runner.as_mut())?
                         .map(|d| d.seconds)
-                        .context("the delay probe found no response peak: give --align-delay-ms")?
+                        .context("no delay probe (the skill has no probe task, or it found no response peak): give --align-delay-ms")?
                 }
             };
             let lead = (skill.lead)(delay_s);

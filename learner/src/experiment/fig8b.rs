@@ -3,7 +3,8 @@
 //!
 //! For every cell (window w control steps, factor f): ILC alone from zero
 //! feed-forward on τ = (shape #i, T), gains `k_P = f × 8 kPa/%` on every
-//! joint (the paper's base gain; the default factor 0.75 gives 6 kPa/%),
+//! joint (the paper's base gain; its factor 0.75 gives 6 kPa/%, the
+//! skill's default on the flow model is 0.25, 2 kPa/%),
 //! `k_D = 0`, the skill's stop rule, and one delay for the whole grid — the
 //! skill's probe, measured once before the grid. Outputs in `--out`:
 //!

@@ -574,9 +574,15 @@ pub fn inspect(
 /// # Errors
 /// The meta's settings are invalid.
 pub fn fresh_state(meta: &Meta) -> Result<State, StoreError> {
-    let dmp = meta.dmp.clone().unwrap_or_else(|| DmpConfig {
-        basis: meta.per_dof.saturating_sub(2),
-        ..DmpConfig::default()
+    // A directory from before the meta held the DMP: its skill's (the one
+    // it was made with, as the memory settings are), else one of its shape.
+    let dmp = meta.dmp.clone().unwrap_or_else(|| {
+        crate::skills::find(&meta.skill)
+            .map(|s| (s.spec)(0).dmp)
+            .unwrap_or_else(|_| DmpConfig {
+                basis: meta.per_dof.saturating_sub(2),
+                ..DmpConfig::default()
+            })
     });
     let memory = SkillMemory::new(meta.memory, &meta.skill, meta.space.clone(), meta.dof, &dmp)
         .map_err(|e| StoreError::Corrupt {
@@ -589,4 +595,24 @@ pub fn fresh_state(meta: &Meta) -> Result<State, StoreError> {
         delays: DelayHistory::default(),
         floors: FloorHistory::default(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A `meta.json` from before the meta held the DMP (an old directory, or
+    /// an export of one) makes a memory with its skill's DMP, so that the
+    /// directory it is imported into is the one the learner opens.
+    #[test]
+    fn an_old_meta_gets_its_skills_dmp() {
+        let spec = (crate::skills::arm2::ARM2.spec)(1);
+        let memory = SkillMemory::new(spec.memory, "arm2", spec.space.clone(), spec.dof, &spec.dmp)
+            .expect("valid");
+        let mut meta = Meta::of(&memory);
+        meta.dmp = None;
+        let state = fresh_state(&meta).expect("valid");
+        assert_eq!(state.memory.dmp(), &spec.dmp);
+        assert_eq!(Meta::of(&state.memory), Meta::of(&memory));
+    }
 }
