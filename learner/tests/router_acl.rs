@@ -330,8 +330,6 @@ fn exercise(dir: &Path, learner: PathBuf, edge_zenoh: PathBuf, evil_zenoh: PathB
         for seq in 0..3 {
             let _ = as_edge_1.put(&report(&edge_id, seq));
         }
-        let _ = own.put(&report(&edge_2, 9));
-
         // The learner's next version still arrives, and is the one held.
         train(&service, vec![task(2)], &live, &|_, _| {}, None).expect("session");
         let after = status(&|s| s.model_version >= 2);
@@ -347,16 +345,24 @@ fn exercise(dir: &Path, learner: PathBuf, edge_zenoh: PathBuf, evil_zenoh: PathB
             0,
             "edge-2 saw none of edge-1's commands"
         );
+        // edge-2's report on its own key reaches the learner (which counts it
+        // unsolicited); edge-1's forged ones, sent before it on the same
+        // session, do not. One put now and then until the first arrives: a
+        // put right after the router's route appears was lost in about one
+        // run of four here; each later put adds at most one to the count.
         let unsolicited = || service.link().rejected().get("unsolicited").copied();
         let deadline = std::time::Instant::now() + Duration::from_secs(10);
+        let mut sent = 0;
         while unsolicited().is_none() && std::time::Instant::now() < deadline {
-            std::thread::sleep(Duration::from_millis(50));
+            let _ = own.put(&report(&edge_2, 9 + sent));
+            sent += 1;
+            std::thread::sleep(Duration::from_millis(500));
         }
         std::thread::sleep(Duration::from_millis(300));
-        assert_eq!(
-            unsolicited(),
-            Some(1),
-            "only edge-2's report on its own key reached the learner: {:?}",
+        let counted = unsolicited().unwrap_or(0);
+        assert!(
+            (1..=sent).contains(&counted) && counted < 3 + 1,
+            "only edge-2's reports on its own key reached the learner ({counted} counted, {sent} sent): {:?}",
             service.link().rejected()
         );
     }
