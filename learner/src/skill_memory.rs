@@ -10,7 +10,7 @@
 
 use serde::{Deserialize, Serialize};
 use skillmem_shared::dmp::{DmpConfig, Lead, Theta, ThetaError};
-use skillmem_shared::model::{readout, ElmInput, ElmModel};
+use skillmem_shared::model::{played, ElmInput, ElmModel};
 use skillmem_shared::task::{Task, TaskError, TaskSpace};
 use thiserror::Error;
 
@@ -180,14 +180,18 @@ impl SkillMemory {
         }
     }
 
-    /// θ = PS(τ), as played (the readout advanced by the lead, if any).
+    /// θ = PS(τ), as played (the readout advanced by the lead, if any;
+    /// [`played`], as an edge's copy computes it).
     pub fn predict(&self, task: &Task) -> Result<Theta, MemoryError> {
         let h = self.hidden(task)?;
-        let theta = Theta::from_values(self.dof, self.per_dof, readout(self.readout.beta(), &h))?;
-        Ok(match &self.config.lead {
-            Some(lead) => lead.to_played(&self.dmp, task, &theta),
-            None => theta,
-        })
+        Ok(played(
+            self.readout.beta(),
+            &h,
+            (self.dof, self.per_dof),
+            &self.dmp,
+            self.config.lead.as_ref(),
+            task,
+        )?)
     }
 
     /// Learns one sample (τ, θ*) and bumps the version.
@@ -338,7 +342,9 @@ mod tests {
             .map(|k| (got[k] - want[k]).abs())
             .fold(0.0, f64::max);
         assert!(err < 0.05, "max error {err} of a signal of 1");
-        let raw = |mem: &SkillMemory| readout(mem.readout.beta(), &mem.hidden(&task).expect("in"));
+        let raw = |mem: &SkillMemory| {
+            skillmem_shared::model::readout(mem.readout.beta(), &mem.hidden(&task).expect("in"))
+        };
         assert_ne!(raw(&m), raw(&plain));
         // What it learnt is θ* delayed: the readout's signal peaks the lead's
         // 10 samples after θ*'s (at 100 of 200).

@@ -131,8 +131,6 @@ pub struct ElmModel {
 }
 
 /// The readout `βᵀ h`: one output per column of β (column-major, H rows).
-/// The one place where the skill memory's output is computed, for the
-/// learner's memory and an edge's copy alike.
 #[must_use]
 pub fn readout(beta: &[f64], h: &[f64]) -> Vec<f64> {
     beta.chunks_exact(h.len().max(1))
@@ -140,14 +138,36 @@ pub fn readout(beta: &[f64], h: &[f64]) -> Vec<f64> {
         .collect()
 }
 
+/// θ = PS(τ) as played: the readout of `beta` on the activations `h` of
+/// `task`, advanced by `lead` if the memory has one. The one place where the
+/// skill memory's output is computed, for the learner's memory and an
+/// edge's copy alike.
+pub fn played(
+    beta: &[f64],
+    h: &[f64],
+    (dof, per_dof): (usize, usize),
+    dmp: &DmpConfig,
+    lead: Option<&Lead>,
+    task: &Task,
+) -> Result<Theta, ThetaError> {
+    let theta = Theta::from_values(dof, per_dof, readout(beta, h))?;
+    Ok(match lead {
+        Some(lead) => lead.to_played(dmp, task, &theta),
+        None => theta,
+    })
+}
+
 impl ElmModel {
-    /// θ = PS(τ), as played (advanced by the lead, if any).
+    /// θ = PS(τ), as played ([`played`]).
     pub fn predict(&self, task: &Task) -> Result<Theta, ModelError> {
         let h = self.input.activations(task)?;
-        let theta = Theta::from_values(self.dof, self.per_dof, readout(&self.beta, &h))?;
-        Ok(match &self.lead {
-            Some(lead) => lead.to_played(&self.dmp, task, &theta),
-            None => theta,
-        })
+        Ok(played(
+            &self.beta,
+            &h,
+            (self.dof, self.per_dof),
+            &self.dmp,
+            self.lead.as_ref(),
+            task,
+        )?)
     }
 }
