@@ -6,12 +6,12 @@
 //!
 //! `cargo run --release -p skillmem-learner --example affetto_delay`
 
-use skillmem_learner::delay::{estimate_delay, io_delay};
-use skillmem_learner::experiment::local::LocalRunner;
-use skillmem_learner::ilc::IlcStep;
-use skillmem_learner::runner::RolloutRunner;
-use skillmem_learner::skill::Skill;
-use skillmem_learner::skills::affetto::affetto_spec;
+use skillmem_lab::delay::{estimate_delay, io_delay};
+use skillmem_lab::experiment::local::LocalRunner;
+use skillmem_lab::ilc::IlcStep;
+use skillmem_lab::runner::RolloutRunner;
+use skillmem_lab::skill::Skill;
+use skillmem_lab::skills::affetto::affetto_spec;
 use skillmem_robots::robot::affetto::AffettoRobot;
 use skillmem_robots::robot::shapes::ShapeFamily;
 use skillmem_shared::dmp::{MapCache, Theta};

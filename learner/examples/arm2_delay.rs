@@ -4,11 +4,11 @@
 //!
 //! `cargo run --release -p skillmem-learner --example arm2_delay`
 
-use skillmem_learner::delay::{estimate_delay, io_delay};
-use skillmem_learner::experiment::local::LocalRunner;
-use skillmem_learner::ilc::IlcStep;
-use skillmem_learner::runner::RolloutRunner;
-use skillmem_learner::skills::arm2::arm2_spec;
+use skillmem_lab::delay::{estimate_delay, io_delay};
+use skillmem_lab::experiment::local::LocalRunner;
+use skillmem_lab::ilc::IlcStep;
+use skillmem_lab::runner::RolloutRunner;
+use skillmem_lab::skills::arm2::arm2_spec;
 use skillmem_robots::control::pid::Derivative;
 use skillmem_robots::robot::arm2::Arm2Robot;
 use skillmem_robots::robot::shapes::ShapeFamily;

@@ -47,12 +47,12 @@ use skillmem_shared::task::Task;
 use skillmem_shared::wire;
 use skillmem_transport::{Node, ZenohConfig};
 
-use skillmem_learner::hostile::HostilePeer;
-use skillmem_learner::service::edges::{EdgeLink, RemoteError};
-use skillmem_learner::service::learner::LearnerService;
-use skillmem_learner::service::session::train;
-use skillmem_learner::service::spawn::{EdgeProcesses, EdgeProgram};
-use skillmem_learner::skills::arm2::arm2_spec;
+use skillmem_lab::hostile::HostilePeer;
+use skillmem_lab::service::edges::{EdgeLink, RemoteError};
+use skillmem_lab::service::learner::LearnerService;
+use skillmem_lab::service::session::train;
+use skillmem_lab::service::spawn::{EdgeProcesses, EdgeProgram};
+use skillmem_lab::skills::arm2::arm2_spec;
 
 /// Percentiles of a set of durations, µs.
 #[derive(Clone, Copy, Debug)]

@@ -1,13 +1,13 @@
 //! `skillmem-learner`: the learning side (ILC, skill memory, experiments).
 //!
 //! * `demo` — a learner and two simulated edges over loopback zenoh
-//!   ([`skillmem_learner::demo`]);
+//!   ([`skillmem_lab::demo`]);
 //! * `serve` / `train` — the learner service, without or with a training
-//!   session ([`skillmem_learner::service`]);
+//!   session ([`skillmem_lab::service`]);
 //! * `experiment fig7|fig9|fig8b` — the paper's Fig. 7 (arm2) and Fig. 9
 //!   (Affetto), in process or over K edges
-//!   ([`skillmem_learner::experiment::bootstrap`]), and the Fig. 8b grid
-//!   ([`skillmem_learner::experiment::fig8b`]);
+//!   ([`skillmem_lab::experiment::bootstrap`]), and the Fig. 8b grid
+//!   ([`skillmem_lab::experiment::fig8b`]);
 //! * `affetto-sim` (hidden) — the edge's simulated Affetto behind UDP;
 //! * `bench hop|rt` — benchmarks that need processes ([`bench`]);
 //! * `edge-worker` (hidden) — the edge's `run`, so that this binary can spawn
@@ -24,18 +24,18 @@ mod commands;
 use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
 use skillmem_edge::cli::RunArgs;
-use skillmem_learner::config::{LearnerConfig, SessionConfig};
-use skillmem_learner::demo::{self, DemoConfig};
-use skillmem_learner::experiment::bootstrap::{self, Figure, RunnerFactory};
-use skillmem_learner::experiment::fig7::FIG7;
-use skillmem_learner::experiment::fig8b;
-use skillmem_learner::experiment::fig9::FIG9;
-use skillmem_learner::service::edges::{EdgeLink, EdgePool, PooledRunner};
-use skillmem_learner::service::learner::LearnerService;
-use skillmem_learner::service::session::train_session;
-use skillmem_learner::service::spawn::{EdgeProcesses, EdgeProgram};
-use skillmem_learner::skill::SkillSpec;
-use skillmem_learner::skills::{self, SkillDef};
+use skillmem_lab::config::{LearnerConfig, SessionConfig};
+use skillmem_lab::demo::{self, DemoConfig};
+use skillmem_lab::experiment::bootstrap::{self, Figure, RunnerFactory};
+use skillmem_lab::experiment::fig7::FIG7;
+use skillmem_lab::experiment::fig8b;
+use skillmem_lab::experiment::fig9::FIG9;
+use skillmem_lab::service::edges::{EdgeLink, EdgePool, PooledRunner};
+use skillmem_lab::service::learner::LearnerService;
+use skillmem_lab::service::session::train_session;
+use skillmem_lab::service::spawn::{EdgeProcesses, EdgeProgram};
+use skillmem_lab::skill::SkillSpec;
+use skillmem_lab::skills::{self, SkillDef};
 use skillmem_robots::kind::{PlantKind, PlantSettings};
 use skillmem_shared::msg::NodeId;
 use skillmem_shared::task::Task;
@@ -556,7 +556,7 @@ fn service_settings(args: &ServiceArgs) -> anyhow::Result<Settings> {
 fn serve_spec(settings: &Settings) -> anyhow::Result<SkillSpec> {
     let mut spec = (settings.skill.spec)(1);
     if let Some(dir) = &settings.memory {
-        if let Some(meta) = skillmem_learner::store::read_meta(dir)
+        if let Some(meta) = skillmem_lab::store::read_meta(dir)
             .with_context(|| format!("memory directory {}", dir.display()))?
         {
             spec.memory = meta.memory;
@@ -568,7 +568,7 @@ fn serve_spec(settings: &Settings) -> anyhow::Result<SkillSpec> {
 fn start_service(settings: &Settings, spec: SkillSpec) -> anyhow::Result<LearnerService> {
     let skill = match &settings.memory {
         Some(dir) => {
-            let (skill, r) = skillmem_learner::skill::Skill::open(spec, dir)
+            let (skill, r) = skillmem_lab::skill::Skill::open(spec, dir)
                 .with_context(|| format!("memory directory {}", dir.display()))?;
             eprintln!(
                 "memory {}: version {} ({}{} journal entries replayed{})",
@@ -585,7 +585,7 @@ fn start_service(settings: &Settings, spec: SkillSpec) -> anyhow::Result<Learner
             );
             skill
         }
-        None => skillmem_learner::skill::Skill::new(spec)?,
+        None => skillmem_lab::skill::Skill::new(spec)?,
     };
     let node = Arc::new(Node::open(&settings.zenoh).context("cannot open the zenoh session")?);
     LearnerService::start_with(node, skill, settings.id.clone(), Duration::from_secs(60))
@@ -794,7 +794,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             let skill = settings.skill;
             let recorder = record
                 .map(|dir| {
-                    skillmem_learner::record::Recorder::create(
+                    skillmem_lab::record::Recorder::create(
                         &dir.join(format!("{}-train.mcap", skill.name)),
                         skill.name,
                     )
@@ -816,8 +816,8 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                 live.len()
             );
             service.greet_new_edges(Duration::ZERO);
-            let tasks = skillmem_learner::seeds::session_tasks(seed, samples, skill.sample);
-            let left = skillmem_learner::service::session::remaining(&service, seed, tasks.clone());
+            let tasks = skillmem_lab::seeds::session_tasks(seed, samples, skill.sample);
+            let left = skillmem_lab::service::session::remaining(&service, seed, tasks.clone());
             if left.len() < samples {
                 eprintln!(
                     "resuming session {seed}: {} of {samples} tasks consolidated already",
@@ -868,8 +868,8 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                 derivative: derivative.map_or_else(Default::default, Into::into),
                 ..Default::default()
             };
-            let panels = skillmem_learner::experiment::fig5::run(robot, load, seed)?;
-            let summary = skillmem_learner::experiment::fig5::write(&panels, load, seed, &out)?;
+            let panels = skillmem_lab::experiment::fig5::run(robot, load, seed)?;
+            let summary = skillmem_lab::experiment::fig5::write(&panels, load, seed, &out)?;
             println!("{summary}");
             eprintln!("wrote {}", out.join("fig5.csv").display());
             Ok(())
@@ -886,9 +886,8 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                 (1.6..=26.6).contains(&duration),
                 "--duration {duration} s is outside 1.6–26.6 s"
             );
-            let panels = skillmem_learner::experiment::fig8ck::run(duration, seed)?;
-            let summary =
-                skillmem_learner::experiment::fig8ck::write(&panels, duration, seed, &out)?;
+            let panels = skillmem_lab::experiment::fig8ck::run(duration, seed)?;
+            let summary = skillmem_lab::experiment::fig8ck::write(&panels, duration, seed, &out)?;
             println!("{summary}");
             eprintln!("wrote {}", out.join("fig8ck.csv").display());
             Ok(())
@@ -908,8 +907,8 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             }
             let start = Instant::now();
             eprintln!("fig6: ILC on shapes #1, #50, #100 at {load} kg, each played on 100 shapes");
-            let result = skillmem_learner::experiment::fig6::run(load, &settings)?;
-            let summary = skillmem_learner::experiment::fig6::write(&result, &out)?;
+            let result = skillmem_lab::experiment::fig6::run(load, &settings)?;
+            let summary = skillmem_lab::experiment::fig6::write(&result, &out)?;
             println!("{summary}");
             eprintln!(
                 "wrote {} in {:.1} s",
@@ -987,7 +986,7 @@ fn check_plant(figure: &str, want: PlantKind, given: Option<PlantKind>) -> anyho
 /// arm2's `--load`, 0–2 kg.
 /// `memory inspect|export|import`.
 fn memory_command(command: MemoryCommand) -> anyhow::Result<()> {
-    use skillmem_learner::store::{self, export};
+    use skillmem_lab::store::{self, export};
     match command {
         MemoryCommand::Inspect { dir } => {
             let (inspection, _, _) = store::inspect(&dir, store::fresh_state)?;
@@ -1127,7 +1126,7 @@ fn run_bootstrap(figure: &Figure, args: BootstrapArgs) -> anyhow::Result<()> {
         skill.plant
     );
     let recorder = match &record {
-        Some(dir) => Some(skillmem_learner::record::Recorder::create(
+        Some(dir) => Some(skillmem_lab::record::Recorder::create(
             &dir.join(format!("{}.mcap", figure.name)),
             skill.name,
         )?),

@@ -16,11 +16,11 @@ use std::process::{Child, Command, Stdio};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use skillmem_learner::experiment::local::LocalRunner;
-use skillmem_learner::runner::RolloutRunner;
-use skillmem_learner::service::edges::{EdgeLink, RemoteRunner};
-use skillmem_learner::service::spawn::{EdgeProcesses, EdgeProgram};
-use skillmem_learner::skills::affetto::affetto_spec;
+use skillmem_lab::experiment::local::LocalRunner;
+use skillmem_lab::runner::RolloutRunner;
+use skillmem_lab::service::edges::{EdgeLink, RemoteRunner};
+use skillmem_lab::service::spawn::{EdgeProcesses, EdgeProgram};
+use skillmem_lab::skills::affetto::affetto_spec;
 use skillmem_robots::kind::PlantKind;
 use skillmem_robots::robot::affetto::AffettoRobot;
 use skillmem_shared::dmp::Theta;

@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use skillmem_learner::service::spawn::{EdgeProcesses, EdgeProgram};
-use skillmem_learner::store;
+use skillmem_lab::service::spawn::{EdgeProcesses, EdgeProgram};
+use skillmem_lab::store;
 
 fn exe() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_skillmem-learner"))

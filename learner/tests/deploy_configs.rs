@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use skillmem_edge::config::EdgeConfig;
-use skillmem_learner::config::LearnerConfig;
+use skillmem_lab::config::LearnerConfig;
 
 fn deploy() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy")

@@ -17,8 +17,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use skillmem_learner::service::spawn::{EdgeProcesses, EdgeProgram};
-use skillmem_learner::store::{self, export};
+use skillmem_lab::service::spawn::{EdgeProcesses, EdgeProgram};
+use skillmem_lab::store::{self, export};
 use skillmem_robots::robot::shapes::ShapeFamily;
 use skillmem_shared::dmp::Theta;
 use skillmem_shared::keys;

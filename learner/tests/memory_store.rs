@@ -1,4 +1,4 @@
-//! The durable memory (`learner/src/store`): recovery is bit-identical,
+//! The durable memory (`learner/core/src/store`): recovery is bit-identical,
 //! whatever the snapshot cadence, with a torn last record or a corrupt
 //! snapshot; corruption elsewhere, other settings and a second learner are
 //! refused with the file named; export → import reproduces the memory.
@@ -8,11 +8,11 @@ use std::path::{Path, PathBuf};
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use skillmem_learner::delay::{DelayEstimate, DelaySource};
-use skillmem_learner::experiment::local::LocalRunner;
-use skillmem_learner::skill::Skill;
-use skillmem_learner::skills::arm2::arm2_spec;
-use skillmem_learner::store::{
+use skillmem_lab::delay::{DelayEstimate, DelaySource};
+use skillmem_lab::experiment::local::LocalRunner;
+use skillmem_lab::skill::Skill;
+use skillmem_lab::skills::arm2::arm2_spec;
+use skillmem_lab::store::{
     self, export, Entry, MemoryStore, Sample, SessionTag, State, StoreError,
 };
 use skillmem_robots::robot::arm2::Arm2Robot;

@@ -10,11 +10,11 @@ use std::path::PathBuf;
 use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
 
-use skillmem_learner::record::Recorder;
-use skillmem_learner::service::learner::LearnerService;
-use skillmem_learner::service::session::train;
-use skillmem_learner::service::spawn::{EdgeProcesses, EdgeProgram};
-use skillmem_learner::skills::arm2::arm2_spec;
+use skillmem_lab::record::Recorder;
+use skillmem_lab::service::learner::LearnerService;
+use skillmem_lab::service::session::train;
+use skillmem_lab::service::spawn::{EdgeProcesses, EdgeProgram};
+use skillmem_lab::skills::arm2::arm2_spec;
 use skillmem_robots::robot::shapes::ShapeFamily;
 use skillmem_shared::keys;
 use skillmem_shared::msg::{EdgeStatus, ExecRequest, LearnerStatus, NodeId, RolloutOutcome};
@@ -258,8 +258,8 @@ fn an_edge_executes_from_its_local_model_with_the_learner_stopped() {
 /// `link::MAX_IN_FLIGHT` there (its control thread asserts it in this build).
 #[test]
 fn a_burst_of_pipelined_rollouts_all_come_back() {
-    use skillmem_learner::runner::RolloutRunner;
-    use skillmem_learner::service::edges::RemoteRunner;
+    use skillmem_lab::runner::RolloutRunner;
+    use skillmem_lab::service::edges::RemoteRunner;
     use skillmem_shared::dmp::Theta;
 
     let port = 17_540;

@@ -6,8 +6,8 @@
 //! put the second difference of q at 2.5× the noise's). The limit-cycle
 //! check at rest is `edge/robots/tests/affetto_flow.rs`.
 
-use skillmem_learner::experiment::{local, plant};
-use skillmem_learner::skills::affetto::AFFETTO;
+use skillmem_lab::experiment::{local, plant};
+use skillmem_lab::skills::affetto::AFFETTO;
 use skillmem_robots::kind::{PlantKind, PlantSettings};
 use skillmem_robots::plant::affetto::AffettoModel;
 

@@ -21,9 +21,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-use skillmem_learner::service::learner::LearnerService;
-use skillmem_learner::service::session::train;
-use skillmem_learner::skills::arm2::arm2_spec;
+use skillmem_lab::service::learner::LearnerService;
+use skillmem_lab::service::session::train;
+use skillmem_lab::skills::arm2::arm2_spec;
 use skillmem_robots::robot::shapes::ShapeFamily;
 use skillmem_shared::dmp::Theta;
 use skillmem_shared::keys;

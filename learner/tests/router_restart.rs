@@ -6,9 +6,9 @@
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use skillmem_learner::service::learner::LearnerService;
-use skillmem_learner::service::session::train;
-use skillmem_learner::skills::arm2::arm2_spec;
+use skillmem_lab::service::learner::LearnerService;
+use skillmem_lab::service::session::train;
+use skillmem_lab::skills::arm2::arm2_spec;
 use skillmem_robots::robot::shapes::ShapeFamily;
 use skillmem_shared::msg::NodeId;
 use skillmem_shared::task::Task;

@@ -7,13 +7,13 @@
 //! * PID alone (D on the drive's velocity) misses #50 at 1 kg by ≥ 28 mm RMS.
 //! * fig9 and ILC alone on Affetto (issue 8).
 
-use skillmem_learner::experiment::bootstrap::{self, BootstrapConfig};
-use skillmem_learner::experiment::fig7::FIG7;
-use skillmem_learner::experiment::fig9::FIG9;
-use skillmem_learner::experiment::local::LocalRunner;
-use skillmem_learner::skill::Skill;
-use skillmem_learner::skills::affetto::affetto_spec;
-use skillmem_learner::skills::arm2::arm2_spec;
+use skillmem_lab::experiment::bootstrap::{self, BootstrapConfig};
+use skillmem_lab::experiment::fig7::FIG7;
+use skillmem_lab::experiment::fig9::FIG9;
+use skillmem_lab::experiment::local::LocalRunner;
+use skillmem_lab::skill::Skill;
+use skillmem_lab::skills::affetto::affetto_spec;
+use skillmem_lab::skills::arm2::arm2_spec;
 use skillmem_robots::robot::affetto::AffettoRobot;
 use skillmem_robots::robot::arm2::Arm2Robot;
 use skillmem_robots::robot::shapes::ShapeFamily;
@@ -159,7 +159,7 @@ const FIG9_N20_ORACLE: f64 = 2.75;
 /// (k_P × 3, the paper's stop rule) to ≤ 0.05 ×.
 #[test]
 fn ilc_alone_on_a_5_s_affetto_task_reduces_the_pidf_error_on_either_model() {
-    use skillmem_learner::experiment::bootstrap::{LEGACY_MIN_GAIN, LEGACY_PATIENCE};
+    use skillmem_lab::experiment::bootstrap::{LEGACY_MIN_GAIN, LEGACY_PATIENCE};
     use skillmem_robots::plant::affetto::AffettoModel;
     for (model, gain, bound) in [
         (AffettoModel::Flow, 1.0, 0.3),
@@ -194,7 +194,7 @@ fn ilc_alone_on_a_5_s_affetto_task_reduces_the_pidf_error_on_either_model() {
 /// far from its shape can be worse than zero feed-forward.
 #[test]
 fn fig6_each_optimised_signal_is_best_near_its_own_shape() {
-    let result = skillmem_learner::experiment::fig6::run(1.0, &Default::default()).expect("runs");
+    let result = skillmem_lab::experiment::fig6::run(1.0, &Default::default()).expect("runs");
     let mut worse_anywhere = false;
     for (index, _, mses) in &result.optimized {
         let best = mses
@@ -219,8 +219,7 @@ fn fig6_each_optimised_signal_is_best_near_its_own_shape() {
 /// and PS(τ) after 10 samples tracks every panel's shape better than that.
 #[test]
 fn fig5_zero_rows_miss_by_28_mm_and_ten_samples_fix_them() {
-    let panels =
-        skillmem_learner::experiment::fig5::run(Arm2Robot::default(), 1.0, 11).expect("runs");
+    let panels = skillmem_lab::experiment::fig5::run(Arm2Robot::default(), 1.0, 11).expect("runs");
     let rms = |shape: usize, samples: usize, kind: &str| {
         panels
             .iter()
@@ -245,7 +244,7 @@ fn fig5_zero_rows_miss_by_28_mm_and_ten_samples_fix_them() {
 /// measured).
 #[test]
 fn fig8ck_twenty_samples_bring_the_hand_to_the_path() {
-    let panels = skillmem_learner::experiment::fig8ck::run(5.0, 11).expect("runs");
+    let panels = skillmem_lab::experiment::fig8ck::run(5.0, 11).expect("runs");
     for shape in [1, 50, 100] {
         let rms = |samples: usize, kind: &str| {
             panels
@@ -273,10 +272,10 @@ fn fig8ck_twenty_samples_bring_the_hand_to_the_path() {
 /// docs/ilc.md). #100 reaches 0.032 and is not asserted.
 #[test]
 fn the_lifted_law_brings_the_short_affetto_tasks_down_within_ten_rollouts() {
-    use skillmem_learner::experiment::{ilc, local};
-    use skillmem_learner::lifted::LiftedGains;
-    use skillmem_learner::optimize::IlcLaw;
-    use skillmem_learner::skills::affetto::AFFETTO;
+    use skillmem_lab::experiment::{ilc, local};
+    use skillmem_lab::lifted::LiftedGains;
+    use skillmem_lab::optimize::IlcLaw;
+    use skillmem_lab::skills::affetto::AFFETTO;
     use skillmem_robots::kind::{PlantKind, PlantSettings};
     let smooth = PlantSettings {
         affetto_model: skillmem_robots::plant::affetto::AffettoModel::Smooth,
@@ -330,7 +329,7 @@ fn the_delay_probe_reads_the_pulse_response_on_a_fresh_plant_of_either_model() {
 /// after its first rollout, on the floor rule.
 #[test]
 fn a_task_that_starts_at_its_neighbours_floor_stops_after_one_rollout() {
-    use skillmem_learner::stop::StopReason;
+    use skillmem_lab::stop::StopReason;
     let spec = arm2_spec(3);
     assert_eq!(spec.ilc.stop.floor_margin, Some(0.25));
     let mut runner = LocalRunner::new(Arm2Robot::default(), spec.dmp.clone());

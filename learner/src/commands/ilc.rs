@@ -1,11 +1,11 @@
-//! `skillmem-learner experiment ilc` ([`skillmem_learner::experiment::ilc`]).
+//! `skillmem-learner experiment ilc` ([`skillmem_lab::experiment::ilc`]).
 
 use std::path::PathBuf;
 
 use anyhow::Context;
-use skillmem_learner::experiment::ilc;
-use skillmem_learner::lifted::LiftedGains;
-use skillmem_learner::optimize::IlcLaw;
+use skillmem_lab::experiment::ilc;
+use skillmem_lab::lifted::LiftedGains;
+use skillmem_lab::optimize::IlcLaw;
 use skillmem_robots::kind::PlantKind;
 use skillmem_robots::plant::affetto::AffettoModel;
 use skillmem_robots::robot::shapes::ShapeFamily;

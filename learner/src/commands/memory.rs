@@ -1,11 +1,11 @@
-//! `skillmem-learner experiment memory` ([`skillmem_learner::experiment::memory_cv`]).
+//! `skillmem-learner experiment memory` ([`skillmem_lab::experiment::memory_cv`]).
 
 use std::path::PathBuf;
 
 use anyhow::Context as _;
 
-use skillmem_learner::experiment::memory_cv::{self, Candidate, DataKey, DurationFeature};
-use skillmem_learner::experiment::{fig7::FIG7, fig9::FIG9};
+use skillmem_lab::experiment::memory_cv::{self, Candidate, DataKey, DurationFeature};
+use skillmem_lab::experiment::{fig7::FIG7, fig9::FIG9};
 use skillmem_robots::kind::PlantKind;
 use skillmem_robots::plant::affetto::AffettoModel;
 
@@ -153,7 +153,7 @@ impl MemoryArgs {
                 Some(ms) => ms / 1e3,
                 None => {
                     let mut runner = runners();
-                    skillmem_learner::skill::Skill::measure_probe(&spec, runner.as_mut())?
+                    skillmem_lab::skill::Skill::measure_probe(&spec, runner.as_mut())?
                         .map(|d| d.seconds)
                         .context("no delay probe (the skill has no probe task, or it found no response peak): give --align-delay-ms")?
                 }

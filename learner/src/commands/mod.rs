@@ -5,9 +5,9 @@ pub mod ilc;
 pub mod memory;
 pub mod plant;
 
-use skillmem_learner::experiment::local;
-use skillmem_learner::runner::RolloutRunner;
-use skillmem_learner::skills::{self, SkillDef};
+use skillmem_lab::experiment::local;
+use skillmem_lab::runner::RolloutRunner;
+use skillmem_lab::skills::{self, SkillDef};
 use skillmem_robots::kind::{PlantKind, PlantSettings};
 use skillmem_robots::plant::affetto::AffettoModel;
 

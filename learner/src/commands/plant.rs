@@ -1,10 +1,10 @@
 //! `skillmem-learner experiment plant`
-//! ([`skillmem_learner::experiment::plant`]).
+//! ([`skillmem_lab::experiment::plant`]).
 
 use std::path::PathBuf;
 
 use anyhow::Context;
-use skillmem_learner::experiment::plant;
+use skillmem_lab::experiment::plant;
 use skillmem_robots::kind::PlantKind;
 use skillmem_robots::plant::affetto::AffettoModel;
 
@@ -43,7 +43,7 @@ impl PlantArgs {
         let report = plant::run(skill, &what, runner.as_mut(), &|r| {
             eprintln!(
                 "  τ = {}: pidf {:.4}, repeat {:.4} ({:.2} %), osc {:.3}",
-                skillmem_learner::experiment::task_text(&r.task),
+                skillmem_lab::experiment::task_text(&r.task),
                 r.pidf_mse,
                 r.repeat_mse,
                 100.0 * r.repeat_mse / r.pidf_mse,

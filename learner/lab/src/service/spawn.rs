@@ -2,7 +2,7 @@
 //!
 //! Each is `<this executable> edge-worker --id edge-i --listen tcp/127.0.0.1:P_i
 //! --connect tcp/127.0.0.1:P_learner` (the learner binary embeds the edge's
-//! `run`, [`skillmem_edge::cli`]), in max pacing. Since zenoh 1.9 peers do
+//! `run`, `skillmem_edge::cli`), in max pacing. Since zenoh 1.9 peers do
 //! not relay, so each edge connects to the learner directly. Children are
 //! killed when their [`EdgeProcesses`] drops.
 

@@ -2,7 +2,7 @@
 //!
 //! The learner sends τ and θ and gets back a [`RolloutRecord`]. In the
 //! in-process experiments a runner executes the robot model directly
-//! ([`crate::experiment::local::LocalRunner`]); across processes a runner sends the
+//! (`skillmem_lab::experiment::local::LocalRunner`); across processes a runner sends the
 //! command to an edge over zenoh and waits for the record.
 
 use skillmem_shared::dmp::Theta;

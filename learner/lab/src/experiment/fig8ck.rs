@@ -1,6 +1,6 @@
 //! Fig. 8c–k: Affetto's hand path for three shapes with zero feed-forward,
 //! and with θ = PS(τ) after 2 and after 20 training samples (paper §III-B):
-//! the [`paths`](super::paths) protocol with the Affetto skill.
+//! the [`paths`] protocol with the Affetto skill.
 //!
 //! The memory learns fig9's random training tasks (seeded by `--seed`);
 //! shapes #1, #50, #100 at the duration `--duration` are shown. The hand's

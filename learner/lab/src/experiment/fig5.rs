@@ -1,6 +1,6 @@
 //! Fig. 5c–k: the arm2 tip's path for three shapes with zero feed-forward,
 //! and with θ = PS(τ) after 2 and after 10 training samples (paper §III-A):
-//! the [`paths`](super::paths) protocol with the arm2 skill.
+//! the [`paths`] protocol with the arm2 skill.
 //!
 //! The memory learns fig7's random training tasks (seeded by `--seed`);
 //! shapes #1, #50 and #100 at the load `--load` are shown. Outputs in `--out`:

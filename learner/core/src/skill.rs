@@ -196,9 +196,9 @@ impl Skill {
 
     /// The delay probe ([`DelayMethod::Probe`]): on the probe task, a
     /// warm-up rollout with zero feed-forward (not used), then
-    /// [`PROBE_REPEATS`] pairs of a rollout with zero feed-forward and one
+    /// `PROBE_REPEATS` pairs of a rollout with zero feed-forward and one
     /// with a bump of the middle basis function on every joint
-    /// ([`PROBE_HEIGHT`]), in the order zero, bump, bump, zero, …; the delay
+    /// (`PROBE_HEIGHT`), in the order zero, bump, bump, zero, …; the delay
     /// is [`pulse_delay`] between the two averages and becomes the skill's
     /// delay for every task. The rollouts are not part of any task's count.
     /// Without the warm-up the flow model's probe read 0 ms on a fresh plant

@@ -4,11 +4,11 @@
 //! short low-pass FIR h, a pure delay of d steps and a repeating disturbance w
 //! (what a feed-forward signal can cancel). The reference is a smooth curve.
 
-use skillmem_learner::delay::{DelayMethod, DelaySource};
-use skillmem_learner::ilc::IlcGains;
-use skillmem_learner::optimize::{optimize, IlcConfig, IlcLaw};
-use skillmem_learner::runner::{RolloutRunner, RunnerError};
-use skillmem_learner::stop::{StopReason, StopRule};
+use skillmem_core::delay::{DelayMethod, DelaySource};
+use skillmem_core::ilc::IlcGains;
+use skillmem_core::optimize::{optimize, IlcConfig, IlcLaw};
+use skillmem_core::runner::{RolloutRunner, RunnerError};
+use skillmem_core::stop::{StopReason, StopRule};
 use skillmem_shared::dmp::{DmpConfig, MapCache, Theta};
 use skillmem_shared::rollout::{RolloutRecord, RolloutStats};
 use skillmem_shared::signal::Signal;
@@ -167,9 +167,7 @@ fn the_lifted_law_converges_faster_than_the_pd_law_on_a_delayed_linear_plant() {
         .expect("runs")
     };
     let pd = run(IlcLaw::PdType);
-    let lifted = run(IlcLaw::Lifted(
-        skillmem_learner::lifted::LiftedGains::default(),
-    ));
+    let lifted = run(IlcLaw::Lifted(skillmem_core::lifted::LiftedGains::default()));
     // The same first update (the PD law's).
     assert_eq!(pd.mse[..2], lifted.mse[..2]);
     let (p, l) = (pd.best_mse() / pd.mse[0], lifted.best_mse() / lifted.mse[0]);

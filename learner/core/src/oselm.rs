@@ -1,4 +1,4 @@
-//! Regularised online-sequential ELM readout with forgetting (paper eq. 4, refs. [36]–[38]).
+//! Regularised online-sequential ELM readout with forgetting (paper eq. 4, refs. \[36\]–\[38\]).
 //!
 //! The readout β (H × N) of an extreme learning machine is learnt by
 //! recursive least squares on the hidden activations h (H) and targets t (N):

@@ -3,8 +3,8 @@
 //! 6 DOF × 2000 samples.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use skillmem_learner::ilc::{IlcGains, IlcStep};
-use skillmem_learner::oselm::Oselm;
+use skillmem_core::ilc::{IlcGains, IlcStep};
+use skillmem_core::oselm::Oselm;
 use skillmem_shared::dmp::{DmpConfig, DmpMap};
 use skillmem_shared::rollout::{RolloutRecord, RolloutStats};
 use skillmem_shared::signal::Signal;
