@@ -1,9 +1,19 @@
-//! Commands of the `skillmem-learner` binary that live in their own module:
-//! each an `Args` struct (clap) with a `run` method.
+//! The commands of the `skillmem-learner` binary, one module each: an
+//! `Args` struct (clap) with a `run` method; `main.rs` is the tree and the
+//! dispatch.
 
+pub mod bench;
+mod bench_run;
+pub mod bootstrap;
+pub mod demo;
+pub mod experiment;
+pub mod figures;
 pub mod ilc;
 pub mod memory;
+pub mod memory_dir;
+pub mod paper;
 pub mod plant;
+pub mod service;
 
 use skillmem_lab::experiment::local;
 use skillmem_lab::runner::RolloutRunner;
@@ -63,5 +73,34 @@ impl PlantRunner {
             what,
             local::factory(plant, &settings, (skill.spec)(0).dmp),
         ))
+    }
+}
+
+/// A figure's `--plant`, when given, must be the plant of its skill.
+pub fn check_plant(figure: &str, want: PlantKind, given: Option<PlantKind>) -> anyhow::Result<()> {
+    match given {
+        Some(p) if p != want => anyhow::bail!(
+            "{figure} is the {} skill's figure; --plant {p} is not its plant ({want})",
+            want.default_skill()
+        ),
+        _ => Ok(()),
+    }
+}
+
+/// arm2's `--load`, 0–2 kg.
+pub fn check_load(load: f64) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        (0.0..=2.0).contains(&load),
+        "--load {load} kg is outside 0–2 kg"
+    );
+    Ok(())
+}
+
+/// A list flag's values, else its default at full or `--quick` size.
+pub fn given_or<T: Clone>(given: Vec<T>, quick: bool, full: &[T], small: &[T]) -> Vec<T> {
+    match (given.is_empty(), quick) {
+        (false, _) => given,
+        (true, true) => small.to_vec(),
+        (true, false) => full.to_vec(),
     }
 }

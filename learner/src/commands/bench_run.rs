@@ -1,4 +1,5 @@
-//! Benchmarks that need processes (`skillmem-learner bench hop|rt`).
+//! Benchmarks that need processes: what `skillmem-learner bench hop|rt`
+//! measures ([`super::bench`] prints it).
 //!
 //! **hop** — the θ hop learner → edge beside a raw zenoh ping-pong, in the
 //! same run, same session configuration (peer, loopback, multicast off):
