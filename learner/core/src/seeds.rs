@@ -10,6 +10,11 @@
 //! skill's `sample`. A training session (`train`, `demo`) is repetition 0 of
 //! its seed: `train --seed 11` learns the tasks fig7's first repetition of
 //! `--seed 11` learns, in the same order.
+//!
+//! Neighbouring master seeds share repetitions: with R repetitions, seed s
+//! runs the streams s, s + 1, …, s + R − 1, so seeds whose results are to
+//! be independent lie R apart (with 3 repetitions: 11, 14, 17, …;
+//! `docs/ilc.md`, "Held-out seeds that share no repetition").
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
