@@ -11,7 +11,7 @@ use clap::{Args, ValueEnum};
 use skillmem_shared::msg::NodeId;
 use skillmem_transport::ZenohConfig;
 
-use crate::config::{EdgeConfig, PlantKind, PlantSettings, RealtimeConfig};
+use crate::config::{EdgeConfig, PlantConfig, PlantKind, RealtimeConfig};
 use crate::rt::pacing::Pacing;
 
 /// Pacing on the command line.
@@ -64,7 +64,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub derivative: Option<DerivativeArg>,
     /// affetto: the simulated arm's pneumatics, flow or smooth; affetto-udp:
-    /// whose PIDF gains the edge runs (a file's [pidf] still sets them)
+    /// whose PIDF gains the edge runs (a file's pidf table still sets them)
     /// [default: flow, or the file's].
     #[arg(long)]
     pub affetto_model: Option<skillmem_robots::plant::affetto::AffettoModel>,
@@ -93,41 +93,62 @@ impl RunArgs {
             None => EdgeConfig {
                 id: NodeId::new("edge-1")?,
                 skill: NodeId::new("arm2")?,
-                plant: PlantKind::Arm2,
+                plant: PlantConfig::default(),
                 pacing: Pacing::Max,
                 realtime: RealtimeConfig::default(),
-                plant_settings: PlantSettings::default(),
                 zenoh: ZenohConfig::loopback(7451, &[7447]),
             },
         };
         if let Some(id) = self.id {
             cfg.id = id;
         }
-        if let Some(plant) = self.plant {
-            if self.skill.is_none() && cfg.skill.as_str() == cfg.plant.default_skill() {
-                cfg.skill = NodeId::new(plant.default_skill())?;
+        // --plant of another kind than the file's starts from that kind's
+        // defaults; the plant's own flags then apply over them.
+        if let Some(kind) = self.plant.filter(|k| *k != cfg.plant.kind()) {
+            if self.skill.is_none() && cfg.skill.as_str() == cfg.plant.kind().default_skill() {
+                cfg.skill = NodeId::new(kind.default_skill())?;
             }
-            cfg.plant = plant;
+            cfg.plant = PlantConfig::of(kind);
         }
         if let Some(skill) = self.skill {
             cfg.skill = skill;
         }
+        let kind = cfg.plant.kind();
         if let Some(d) = self.derivative {
-            cfg.plant_settings.derivative = d.into();
+            match &mut cfg.plant {
+                PlantConfig::Arm2(c) => c.derivative = d.into(),
+                _ => anyhow::bail!("--derivative sets arm2's PID; this edge's plant is {kind}"),
+            }
         }
         if let Some(m) = self.affetto_model {
-            cfg.plant_settings.affetto_model = m;
+            match cfg.plant.affetto_arm_mut() {
+                Some(arm) => arm.model = m,
+                None => anyhow::bail!("--affetto-model is Affetto's; this edge's plant is {kind}"),
+            }
         }
-        let udp = &mut cfg.plant_settings.affetto_udp;
-        if let Some(a) = self.robot {
-            udp.robot = a;
+        let udp_flags =
+            self.robot.is_some() || self.robot_listen.is_some() || self.sensor_timeout_ms.is_some();
+        match &mut cfg.plant {
+            PlantConfig::AffettoUdp(c) => {
+                let udp = &mut c.udp;
+                if let Some(a) = self.robot {
+                    udp.robot = a;
+                }
+                if let Some(a) = self.robot_listen {
+                    udp.listen = a;
+                }
+                if let Some(ms) = self.sensor_timeout_ms {
+                    udp.sensor_timeout_ms = ms;
+                }
+            }
+            _ if udp_flags => anyhow::bail!(
+                "--robot, --robot-listen and --sensor-timeout-ms are affetto-udp's; this edge's plant is {kind}"
+            ),
+            _ => {}
         }
-        if let Some(a) = self.robot_listen {
-            udp.listen = a;
-        }
-        if let Some(ms) = self.sensor_timeout_ms {
-            udp.sensor_timeout_ms = ms;
-        }
+        cfg.plant
+            .validate()
+            .map_err(|e| anyhow::anyhow!("plant.{e}"))?;
         if let Some(p) = self.pacing {
             cfg.pacing = match p {
                 PacingArg::Realtime => Pacing::Realtime,
@@ -137,12 +158,10 @@ impl RunArgs {
         match self.pacing {
             Some(_) => {}
             // A robot behind a network defaults to the wall clock.
-            None if self.config.is_none() && cfg.plant.is_hardware() => {
-                cfg.pacing = Pacing::Realtime
-            }
+            None if self.config.is_none() && kind.is_hardware() => cfg.pacing = Pacing::Realtime,
             None => {}
         }
-        crate::config::check_pacing(cfg.plant, cfg.pacing).map_err(anyhow::Error::msg)?;
+        crate::config::check_pacing(kind, cfg.pacing).map_err(anyhow::Error::msg)?;
         if !self.listen.is_empty() {
             cfg.zenoh.listen = self.listen;
         }
@@ -161,6 +180,6 @@ pub fn run_edge(args: RunArgs) -> anyhow::Result<()> {
         signal_hook::flag::register(signal, shutdown.clone())
             .context("cannot install a signal handler")?;
     }
-    tracing::info!(edge = %cfg.id, skill = %cfg.skill, plant = %cfg.plant, pacing = ?cfg.pacing, "edge starting");
+    tracing::info!(edge = %cfg.id, skill = %cfg.skill, plant = %cfg.plant.kind(), pacing = ?cfg.pacing, "edge starting");
     crate::node::run(cfg, shutdown)
 }

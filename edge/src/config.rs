@@ -3,33 +3,12 @@
 //! ```toml
 //! [edge]
 //! id = "edge-1"          # name in keys: A–Z a–z 0–9 _ . -
-//! plant = "arm2"         # the simulated compliant 2-DOF arm (skillmem_robots::kind)
 //! skill = "arm2"         # default: the plant's skill
 //! pacing = "realtime"    # or "max" (simulated plants, as fast as the CPU allows)
 //!
-//! [affetto_udp]          # only used with plant = "affetto-udp"
-//! robot = "127.0.0.1:50010"    # the robot listens for command packets here
-//! listen = "127.0.0.1:50000"   # sensor packets arrive here
-//! sensor_timeout_ms = 200      # silence → valves vented, rollout failed
-//!
-//! [arm2]                 # plant = "arm2"
-//! derivative = "measurement"   # D on the drive's velocity; "error": on q̃̇ − q̇_a
-//!
-//! [affetto]              # plant = "affetto" or "affetto-udp"
-//! control_hz = 30        # the PIDF's rate
-//! model = "flow"         # "flow" (the default) or "smooth": the simulated arm's pneumatics
-//!                        # (plant = "affetto"), and whose PIDF gains the edge uses (both)
-//!
-//! [pidf]                 # Affetto's PIDF, per joint (6 values each). No [pidf]: the
-//!                        # model's gains (flow: as below; smooth: kp 3, kd 0.4,
-//!                        # ki 0.05, kf 0.25, stiff 300); fields left out of a
-//!                        # [pidf] take the flow model's, as below:
-//! kp = [3, 3, 3, 3, 3, 3]                # kPa per %
-//! kd = [0.6, 0.6, 0.6, 0.6, 0.6, 0.6]    # kPa per %/tick (affctrllib's 0.02 per %/s at 30 Hz)
-//! ki = [0.05, 0.05, 0.05, 0.05, 0.05, 0.05]
-//! kf = [0.25, 0.25, 0.25, 0.25, 0.25, 0.25]
-//! stiff_kpa = [400, 400, 400, 400, 400, 400]
-//! i_limit_kpa = [200, 200, 200, 200, 200, 200]
+//! [plant]                # default: kind = "arm2" with its defaults
+//! kind = "arm2"          # arm2, affetto or affetto-udp (skillmem_robots::kind)
+//! derivative = "measurement"   # arm2: D on the drive's velocity; "error": on q̃̇ − q̇_a
 //!
 //! [realtime]             # only used with pacing = "realtime"
 //! priority = 80          # SCHED_FIFO priority, 1–99
@@ -40,6 +19,11 @@
 //! listen = ["tcp/127.0.0.1:7451"]
 //! connect = ["tcp/127.0.0.1:7447"]
 //! ```
+//!
+//! `[plant]` holds the settings of its `kind`, each robot's own type
+//! (`skillmem_robots::robot::arm2::config`, `…::affetto::config`: the
+//! simulated arm's `model`, `control_hz` and `[plant.pidf]`; the robot's
+//! `[plant.arm]` and `[plant.udp]`); deploy/ has one file per plant.
 //!
 //! Parsed into [`RawEdgeConfig`] (mirrors the file, unknown fields rejected),
 //! then validated into [`EdgeConfig`]; errors name the file and the field.
@@ -53,11 +37,7 @@ use skillmem_transport::ZenohConfig;
 
 use crate::rt::pacing::Pacing;
 
-use skillmem_robots::control::pid::Derivative;
-use skillmem_robots::control::pidf::PidfGains;
-pub use skillmem_robots::kind::{PlantKind, PlantSettings};
-use skillmem_robots::plant::affetto::udp::UdpSettings;
-use skillmem_robots::plant::affetto::AffettoModel;
+pub use skillmem_robots::kind::{PlantConfig, PlantKind};
 pub use skillmem_shared::config::ConfigError;
 
 /// `[edge]` as written.
@@ -69,9 +49,6 @@ pub struct RawEdge {
     /// Skill name (default: the plant's).
     #[serde(default)]
     pub skill: Option<String>,
-    /// Plant.
-    #[serde(default = "default_plant")]
-    pub plant: PlantKind,
     /// Pacing (default: realtime for a robot behind a network, else max).
     #[serde(default)]
     pub pacing: Option<Pacing>,
@@ -98,43 +75,6 @@ impl Default for RealtimeConfig {
     }
 }
 
-/// `[arm2]` as written.
-#[derive(Clone, Copy, Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Arm2Section {
-    /// What the PID's D term differentiates: `"measurement"` (the drive's
-    /// velocity, the default) or `"error"` (q̃̇ − q̇_a).
-    #[serde(default)]
-    pub derivative: Derivative,
-}
-
-/// `[affetto]` as written.
-#[derive(Clone, Copy, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct AffettoSection {
-    /// The PIDF's rate, Hz.
-    #[serde(default = "default_control_hz")]
-    pub control_hz: f64,
-    /// `"flow"` (the default) or `"smooth"`: the simulated arm's pneumatics
-    /// (`plant = "affetto"`), and whose default PIDF gains the edge runs
-    /// (`affetto` and `affetto-udp`).
-    #[serde(default)]
-    pub model: AffettoModel,
-}
-
-impl Default for AffettoSection {
-    fn default() -> Self {
-        Self {
-            control_hz: default_control_hz(),
-            model: AffettoModel::default(),
-        }
-    }
-}
-
-fn default_control_hz() -> f64 {
-    30.0
-}
-
 /// The file as written.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -144,30 +84,58 @@ pub struct RawEdgeConfig {
     /// `[realtime]`.
     #[serde(default)]
     pub realtime: RealtimeConfig,
-    /// `[affetto_udp]`.
+    /// `[plant]`: its `kind` and that plant's settings (absent: arm2's
+    /// defaults); read by [`PlantConfig::deserialize_kind`] once the kind
+    /// is known, so that errors name the field.
     #[serde(default)]
-    pub affetto_udp: UdpSettings,
-    /// `[affetto]`.
-    #[serde(default)]
-    pub affetto: AffettoSection,
-    /// `[pidf]`; absent: the model's default gains.
-    #[serde(default)]
-    pub pidf: Option<PidfGains>,
-    /// `[arm2]`.
-    #[serde(default)]
-    pub arm2: Arm2Section,
+    pub plant: Option<toml::Table>,
     /// `[zenoh]`.
     pub zenoh: ZenohConfig,
 }
 
-fn default_plant() -> PlantKind {
-    PlantKind::Arm2
-}
 fn default_priority() -> u8 {
     80
 }
 fn default_true() -> bool {
     true
+}
+
+/// `[plant]` as written: its `kind`, then the rest as that plant's settings.
+fn plant_config(table: Option<toml::Table>, path: &str) -> Result<PlantConfig, ConfigError> {
+    let Some(mut table) = table else {
+        return Ok(PlantConfig::default());
+    };
+    let kind = match table.remove("kind") {
+        None => {
+            return Err(field_error(
+                path,
+                "plant.kind",
+                "missing (arm2, affetto or affetto-udp)",
+            ))
+        }
+        Some(toml::Value::String(name)) => name
+            .parse::<PlantKind>()
+            .map_err(|e| field_error(path, "plant.kind", e.to_string()))?,
+        Some(other) => {
+            return Err(field_error(
+                path,
+                "plant.kind",
+                format!("a plant's name (a string), not a {}", other.type_str()),
+            ))
+        }
+    };
+    PlantConfig::deserialize_kind(kind, toml::Value::Table(table.clone())).map_err(|e| {
+        // The error of a value does not name its key: the first key that
+        // fails on its own (every setting has a default) is the one.
+        let key = table.iter().find_map(|(k, v)| {
+            let one = toml::Table::from_iter([(k.clone(), v.clone())]);
+            PlantConfig::deserialize_kind(kind, toml::Value::Table(one))
+                .is_err()
+                .then(|| k.clone())
+        });
+        let field = key.map_or_else(|| "plant".to_string(), |k| format!("plant.{k}"));
+        field_error(path, field, format!("{} (kind = \"{kind}\")", e.message()))
+    })
 }
 
 /// A robot behind a network is paced by the wall clock: `max` pacing would
@@ -189,14 +157,12 @@ pub struct EdgeConfig {
     pub id: NodeId,
     /// Skill name.
     pub skill: NodeId,
-    /// Plant.
-    pub plant: PlantKind,
+    /// The plant and its settings (validated).
+    pub plant: PlantConfig,
     /// Pacing.
     pub pacing: Pacing,
     /// Real-time scheduling requests.
     pub realtime: RealtimeConfig,
-    /// What the plant needs beyond its name (the robot's UDP addresses).
-    pub plant_settings: PlantSettings,
     /// zenoh.
     pub zenoh: ZenohConfig,
 }
@@ -206,33 +172,20 @@ impl EdgeConfig {
     pub fn validate(raw: RawEdgeConfig, path: &str) -> Result<Self, ConfigError> {
         let id =
             NodeId::new(&raw.edge.id).map_err(|e| field_error(path, "edge.id", e.to_string()))?;
-        let skill = raw
-            .edge
-            .skill
-            .as_deref()
-            .unwrap_or(raw.edge.plant.default_skill());
+        let plant = plant_config(raw.plant, path)?;
+        let kind = plant.kind();
+        let skill = raw.edge.skill.as_deref().unwrap_or(kind.default_skill());
         let skill =
             NodeId::new(skill).map_err(|e| field_error(path, "edge.skill", e.to_string()))?;
-        let pacing = raw.edge.pacing.unwrap_or(if raw.edge.plant.is_hardware() {
+        let pacing = raw.edge.pacing.unwrap_or(if kind.is_hardware() {
             Pacing::Realtime
         } else {
             Pacing::Max
         });
-        check_pacing(raw.edge.plant, pacing).map_err(|m| field_error(path, "edge.pacing", m))?;
-        let plant_settings = PlantSettings {
-            affetto_udp: raw.affetto_udp,
-            affetto_model: raw.affetto.model,
-            pidf: raw.pidf,
-            control_hz: raw.affetto.control_hz,
-            derivative: raw.arm2.derivative,
-        };
-        if let Err(e) = plant_settings.affetto() {
-            let field = match e.field {
-                "control_hz" => "affetto.control_hz",
-                other => other,
-            };
-            return Err(field_error(path, field, e.message));
-        }
+        check_pacing(kind, pacing).map_err(|m| field_error(path, "edge.pacing", m))?;
+        plant
+            .validate()
+            .map_err(|e| field_error(path, format!("plant.{}", e.field), e.message))?;
         if !(1..=99).contains(&raw.realtime.priority) {
             return Err(field_error(
                 path,
@@ -243,17 +196,28 @@ impl EdgeConfig {
         Ok(Self {
             id,
             skill,
-            plant: raw.edge.plant,
+            plant,
             pacing,
             realtime: raw.realtime,
-            plant_settings,
             zenoh: raw.zenoh,
         })
     }
 
     /// Parses and validates TOML text.
     pub fn from_toml(text: &str, path: &str) -> Result<Self, ConfigError> {
-        Self::validate(parse_toml(text, path)?, path)
+        let raw = parse_toml(text, path).map_err(|e| match e {
+            // The layout before the [plant] table: say what replaced it.
+            ConfigError::Parse { path, message } if message.contains("unknown field `plant`") => {
+                ConfigError::Parse {
+                    path,
+                    message: format!(
+                        "{message}\nthe plant is a table of its own: [plant] kind = \"arm2\" (deploy/edge-sim.toml)"
+                    ),
+                }
+            }
+            other => other,
+        })?;
+        Self::validate(raw, path)
     }
 
     /// Reads, parses and validates a file.
@@ -310,31 +274,52 @@ mod tests {
         .expect_err("prio");
         assert!(e.to_string().contains("realtime.priority"), "{e}");
         let e = EdgeConfig::from_toml(
-            "[edge]\nid = \"e\"\nplant = \"affetto\"\n[pidf]\nkp = [3, 3, nan, 3, 3, 3]\n[zenoh]\n",
+            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\n[plant.pidf]\nkp = [3, 3, nan, 3, 3, 3]\n[zenoh]\n",
             "x.toml",
         )
         .expect_err("NaN gain");
-        assert!(e.to_string().contains("pidf"), "{e}");
+        assert!(e.to_string().contains("plant.pidf"), "{e}");
         let e = EdgeConfig::from_toml(
-            "[edge]\nid = \"e\"\nplant = \"affetto\"\n[affetto]\ncontrol_hz = 0\n[zenoh]\n",
+            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\ncontrol_hz = 0\n[zenoh]\n",
             "x.toml",
         )
         .expect_err("rate");
-        assert!(e.to_string().contains("affetto.control_hz"), "{e}");
+        assert!(e.to_string().contains("plant.control_hz"), "{e}");
+        // The robot's arm model is checked the same, the field under `arm`.
         let e = EdgeConfig::from_toml(
-            "[edge]\nid = \"e\"\nplant = \"affetto-udp\"\npacing = \"max\"\n[zenoh]\n",
+            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto-udp\"\n[plant.arm]\ncontrol_hz = 5\n[zenoh]\n",
+            "x.toml",
+        )
+        .expect_err("rate");
+        assert!(e.to_string().contains("plant.arm.control_hz"), "{e}");
+        // A setting of another plant is refused, not ignored.
+        let e = EdgeConfig::from_toml(
+            "[edge]\nid = \"e\"\n[plant]\nkind = \"arm2\"\ncontrol_hz = 30\n[zenoh]\n",
+            "x.toml",
+        )
+        .expect_err("arm2 has no rate");
+        assert!(e.to_string().contains("control_hz"), "{e}");
+        // The old layout (plant = "…" in [edge]) is refused with the field named.
+        let e = EdgeConfig::from_toml("[edge]\nid = \"e\"\nplant = \"arm2\"\n[zenoh]\n", "x.toml")
+            .expect_err("old layout");
+        assert!(e.to_string().contains("plant"), "{e}");
+        let e = EdgeConfig::from_toml(
+            "[edge]\nid = \"e\"\npacing = \"max\"\n[plant]\nkind = \"affetto-udp\"\n[zenoh]\n",
             "x.toml",
         )
         .expect_err("max pacing of a robot");
         assert!(e.to_string().contains("edge.pacing"), "{e}");
         let c = EdgeConfig::from_toml(
-            "[edge]\nid = \"e\"\nplant = \"affetto-udp\"\n[zenoh]\n",
+            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto-udp\"\n[zenoh]\n",
             "x.toml",
         )
         .expect("valid");
         assert_eq!(c.pacing, Pacing::Realtime);
-        let e = EdgeConfig::from_toml("[edge]\nid = \"e\"\nplant = \"arm9\"\n[zenoh]\n", "x.toml")
-            .expect_err("plant");
+        let e = EdgeConfig::from_toml(
+            "[edge]\nid = \"e\"\n[plant]\nkind = \"arm9\"\n[zenoh]\n",
+            "x.toml",
+        )
+        .expect_err("plant");
         assert!(
             e.to_string().contains("arm9") && e.to_string().contains("arm2"),
             "{e}"
@@ -344,22 +329,25 @@ mod tests {
     #[test]
     fn the_affetto_model_and_its_gains_come_from_the_file() {
         use skillmem_robots::control::pidf::PidfGains;
+        use skillmem_robots::plant::affetto::AffettoModel;
         let c = EdgeConfig::from_toml(
-            "[edge]\nid = \"e\"\nplant = \"affetto\"\n[affetto]\nmodel = \"smooth\"\n[zenoh]\n",
+            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\nmodel = \"smooth\"\n[zenoh]\n",
             "x.toml",
         )
         .expect("valid");
-        assert_eq!(c.plant_settings.affetto_model, AffettoModel::Smooth);
-        assert_eq!(c.plant_settings.pidf_gains(), PidfGains::smooth());
+        let arm = c.plant.affetto_arm().expect("affetto");
+        assert_eq!(arm.model, AffettoModel::Smooth);
+        assert_eq!(arm.pidf_gains(), PidfGains::smooth());
         let c = EdgeConfig::from_toml(
-            "[edge]\nid = \"e\"\nplant = \"affetto\"\n[zenoh]\n",
+            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\n[zenoh]\n",
             "x.toml",
         )
         .expect("valid");
-        assert_eq!(c.plant_settings.affetto_model, AffettoModel::Flow);
-        assert_eq!(c.plant_settings.pidf_gains(), PidfGains::default());
+        let arm = c.plant.affetto_arm().expect("affetto");
+        assert_eq!(arm.model, AffettoModel::Flow);
+        assert_eq!(arm.pidf_gains(), PidfGains::default());
         let e = EdgeConfig::from_toml(
-            "[edge]\nid = \"e\"\nplant = \"affetto\"\n[affetto]\nmodel = \"stiff\"\n[zenoh]\n",
+            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\nmodel = \"stiff\"\n[zenoh]\n",
             "x.toml",
         )
         .expect_err("unknown model");

@@ -42,7 +42,7 @@ enum Command {
     Run(RunArgs),
     /// Serve the simulated Affetto arm over Affetto's UDP protocol, in wall-clock time.
     ///
-    /// A stand-in robot for an edge with plant = "affetto-udp": command
+    /// A stand-in robot for an edge with `[plant] kind = "affetto-udp"`: command
     /// packets (12 integers 0–255) in on --robot-port, sensor packets (18
     /// values: q in %, p_a, p_b in kPa per joint) out to --controller at
     /// 100 Hz. Malformed datagrams are counted and ignored. Prints its

@@ -70,14 +70,16 @@ const IDLE_POLL: Duration = Duration::from_millis(5);
 /// calling thread.
 pub fn run(config: EdgeConfig, shutdown: Arc<AtomicBool>) -> anyhow::Result<()> {
     struct Start(EdgeConfig, Arc<AtomicBool>);
-    let settings = config.plant_settings;
+    let plant = config.plant;
     impl RobotVisitor for Start {
         type Output = anyhow::Result<()>;
         fn visit<R: Robot>(self, robot: R) -> anyhow::Result<()> {
             run_robot(robot, self.0, self.1)
         }
     }
-    config.plant.visit(&settings, Start(config, shutdown))
+    plant
+        .visit(Start(config, shutdown))
+        .map_err(|e| anyhow::anyhow!("plant.{e}"))?
 }
 
 /// Runs an edge driving `robot` until `shutdown` is set.

@@ -1,5 +1,5 @@
 //! The hardware path: a learner (this test), an edge with
-//! `plant = "affetto-udp"` in realtime pacing, and `affetto-sim` serving
+//! `[plant] kind = "affetto-udp"` in realtime pacing, and `affetto-sim` serving
 //! the simulated arm over Affetto's UDP protocol — three processes on
 //! loopback, each with its own ports.
 //!

@@ -8,15 +8,16 @@
 
 use skillmem_lab::experiment::{local, plant};
 use skillmem_lab::skills::affetto::AFFETTO;
-use skillmem_robots::kind::{PlantKind, PlantSettings};
+use skillmem_robots::kind::PlantConfig;
 use skillmem_robots::plant::affetto::AffettoModel;
+use skillmem_robots::robot::affetto::config::AffettoConfig;
 
 fn characterize(model: AffettoModel) -> plant::PlantReport {
-    let settings = PlantSettings {
-        affetto_model: model,
-        ..PlantSettings::default()
-    };
-    let make = local::factory(PlantKind::Affetto, &settings, (AFFETTO.spec)(0).dmp);
+    let plant = PlantConfig::Affetto(AffettoConfig {
+        model,
+        ..AffettoConfig::default()
+    });
+    let make = local::factory(&plant, (AFFETTO.spec)(0).dmp).expect("valid");
     let mut runner = make();
     plant::run(&AFFETTO, model.name(), runner.as_mut(), &|_| {}).expect("runs")
 }

@@ -32,8 +32,8 @@ pub enum ConfigError {
     Field {
         /// File.
         path: String,
-        /// Field.
-        field: &'static str,
+        /// Field, dotted (`plant.arm.control_hz`).
+        field: String,
         /// Why.
         message: String,
     },
@@ -49,10 +49,14 @@ pub fn parse_toml<T: DeserializeOwned>(text: &str, path: &str) -> Result<T, Conf
 
 /// A `Field` error for `path`.
 #[must_use]
-pub fn field_error(path: &str, field: &'static str, message: impl Into<String>) -> ConfigError {
+pub fn field_error(
+    path: &str,
+    field: impl Into<String>,
+    message: impl Into<String>,
+) -> ConfigError {
     ConfigError::Field {
         path: path.to_string(),
-        field,
+        field: field.into(),
         message: message.into(),
     }
 }

@@ -276,13 +276,14 @@ fn the_lifted_law_brings_the_short_affetto_tasks_down_within_ten_rollouts() {
     use skillmem_lab::lifted::LiftedGains;
     use skillmem_lab::optimize::IlcLaw;
     use skillmem_lab::skills::affetto::AFFETTO;
-    use skillmem_robots::kind::{PlantKind, PlantSettings};
-    let smooth = PlantSettings {
-        affetto_model: skillmem_robots::plant::affetto::AffettoModel::Smooth,
-        ..PlantSettings::default()
-    };
+    use skillmem_robots::kind::PlantConfig;
+    use skillmem_robots::robot::affetto::config::AffettoConfig;
+    let smooth = PlantConfig::Affetto(AffettoConfig {
+        model: skillmem_robots::plant::affetto::AffettoModel::Smooth,
+        ..AffettoConfig::default()
+    });
     for shape in [1, 50] {
-        let make = local::factory(PlantKind::Affetto, &smooth, (AFFETTO.spec)(0).dmp);
+        let make = local::factory(&smooth, (AFFETTO.spec)(0).dmp).expect("valid");
         let mut runner = make();
         let task = Task(vec![ShapeFamily::shape_of_index(shape), 1.6]);
         let law = IlcLaw::Lifted(LiftedGains::default());

@@ -1,113 +1,154 @@
-//! The plants an edge can drive, by the name its configuration uses.
+//! The plants an edge can drive: the registry.
 //!
-//! `plant = "arm2"` in an edge's TOML, `--plant arm2` on a command line. One
-//! enum for the edge's configuration, its command lines and the learner's
-//! experiments; an unknown name is an error that lists the known ones.
+//! [`PlantKind`] is a plant's name (`--plant arm2` on a command line, `kind
+//! = "arm2"` in an edge's `[plant]` table; an unknown name is an error that
+//! lists the known ones); [`PlantConfig`] is its settings, one variant per
+//! plant holding the configuration type of its robot module
+//! (`robot/<name>/config.rs`), turned into the validated robot with
+//! `TryFrom`. Adding a robot is its module plus one line or arm in each of
+//! this file's registries (ARCHITECTURE.md, "Adding a robot").
 
 use std::fmt;
 use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use crate::control::pid::Derivative;
-use crate::control::pidf::PidfGains;
-use crate::plant::affetto::udp::UdpSettings;
-use crate::plant::affetto::{AffettoModel, AffettoParams};
+use crate::robot::affetto::config::{AffettoConfig, AffettoUdpConfig};
 use crate::robot::affetto::{AffettoHardware, AffettoRobot};
+use crate::robot::arm2::config::Arm2Config;
 use crate::robot::arm2::Arm2Robot;
 use crate::robot::Robot;
 
-/// What a plant needs from the configuration beyond its name.
+/// A plant's settings as an edge's configuration gives them (`[plant]`,
+/// tagged by `kind`): one variant per plant, each its robot module's
+/// configuration type. [`PlantConfig::visit`] builds the validated robot
+/// (`TryFrom`) or names the field that is wrong; nothing falls back to a
+/// default.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PlantSettings {
-    /// `affetto-udp`: the robot's address, ours, the sensor time-out.
-    #[serde(default)]
-    pub affetto_udp: UdpSettings,
-    /// `affetto`: which pneumatics model the simulated arm runs;
-    /// `affetto`, `affetto-udp`: whose default PIDF gains the edge uses.
-    #[serde(default)]
-    pub affetto_model: AffettoModel,
-    /// `affetto`, `affetto-udp`: the PIDF's gains; none given: the model's
-    /// ([`PidfGains::of_model`]: `flow` [`PidfGains::default`], `smooth`
-    /// [`PidfGains::smooth`]).
-    #[serde(default)]
-    pub pidf: Option<PidfGains>,
-    /// `affetto`, `affetto-udp`: the control rate, Hz (Affetto's library: 30).
-    #[serde(default = "default_control_hz")]
-    pub control_hz: f64,
-    /// `arm2`: what the PID's D term differentiates.
-    #[serde(default)]
-    pub derivative: Derivative,
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum PlantConfig {
+    /// `kind = "arm2"`.
+    Arm2(Arm2Config),
+    /// `kind = "affetto"`.
+    Affetto(AffettoConfig),
+    /// `kind = "affetto-udp"`.
+    AffettoUdp(AffettoUdpConfig),
 }
 
-fn default_control_hz() -> f64 {
-    30.0
-}
-
-impl Default for PlantSettings {
+impl Default for PlantConfig {
     fn default() -> Self {
-        Self {
-            affetto_udp: UdpSettings::default(),
-            affetto_model: AffettoModel::default(),
-            pidf: None,
-            control_hz: default_control_hz(),
-            derivative: Derivative::default(),
-        }
+        Self::of(PlantKind::Arm2)
     }
 }
 
-impl PlantSettings {
-    /// The PIDF gains in force: the given ones, else the model's defaults.
+impl PlantConfig {
+    /// The settings a plant of `kind` has when none are given.
     #[must_use]
-    pub fn pidf_gains(&self) -> PidfGains {
-        self.pidf
-            .unwrap_or_else(|| PidfGains::of_model(self.affetto_model))
+    pub fn of(kind: PlantKind) -> Self {
+        match kind {
+            PlantKind::Arm2 => Self::Arm2(Arm2Config::default()),
+            PlantKind::Affetto => Self::Affetto(AffettoConfig::default()),
+            PlantKind::AffettoUdp => Self::AffettoUdp(AffettoUdpConfig::default()),
+        }
     }
 
-    /// The Affetto robot model with these gains and this rate; an error
-    /// names what is wrong.
-    pub fn affetto(&self) -> Result<AffettoRobot, SettingsError> {
-        // The skill's DMP (k_s = 400) decodes stably while √k_s·Δ < 1, i.e.
-        // above 20 Hz.
-        if !(self.control_hz.is_finite() && (20.0..=1000.0).contains(&self.control_hz)) {
-            return Err(SettingsError {
-                field: "control_hz",
-                message: format!(
-                    "{} is not in 20–1000 (below 20 Hz the skill's DMP decode is unstable)",
-                    self.control_hz
-                ),
-            });
+    /// The settings of a plant of `kind` from `d` (the `[plant]` table
+    /// without its `kind`): each kind's own type, so that an error names
+    /// the field it is in.
+    pub fn deserialize_kind<'de, D: serde::Deserializer<'de>>(
+        kind: PlantKind,
+        d: D,
+    ) -> Result<Self, D::Error> {
+        Ok(match kind {
+            PlantKind::Arm2 => Self::Arm2(Arm2Config::deserialize(d)?),
+            PlantKind::Affetto => Self::Affetto(AffettoConfig::deserialize(d)?),
+            PlantKind::AffettoUdp => Self::AffettoUdp(AffettoUdpConfig::deserialize(d)?),
+        })
+    }
+
+    /// Which plant these are the settings of.
+    #[must_use]
+    pub fn kind(&self) -> PlantKind {
+        match self {
+            Self::Arm2(_) => PlantKind::Arm2,
+            Self::Affetto(_) => PlantKind::Affetto,
+            Self::AffettoUdp(_) => PlantKind::AffettoUdp,
         }
-        let pidf = |e: &dyn std::fmt::Display| SettingsError {
-            field: "pidf",
-            message: e.to_string(),
-        };
-        let gains = self.pidf_gains();
-        gains.validate().map_err(|e| pidf(&e))?;
-        AffettoRobot::new(
-            AffettoParams {
-                control_period_s: 1.0 / self.control_hz,
-                ..AffettoParams::of_model(self.affetto_model)
-            },
-            gains,
-        )
-        .map_err(|e| pidf(&e))
+    }
+
+    /// Calls `visitor` with the robot these settings make, or says which
+    /// field is wrong.
+    pub fn visit<V: RobotVisitor>(&self, visitor: V) -> Result<V::Output, ConfigError> {
+        Ok(match self {
+            Self::Arm2(c) => visitor.visit(Arm2Robot::try_from(c)?),
+            Self::Affetto(c) => visitor.visit(AffettoRobot::try_from(c)?),
+            Self::AffettoUdp(c) => visitor.visit(AffettoHardware::try_from(c)?),
+        })
+    }
+
+    /// Checks the settings without building anything to keep.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        struct Check;
+        impl RobotVisitor for Check {
+            type Output = ();
+            fn visit<R: Robot>(self, _: R) {}
+        }
+        self.visit(Check)
+    }
+
+    /// The Affetto arm's settings (`affetto`, and `affetto-udp`'s `arm`).
+    #[must_use]
+    pub fn affetto_arm(&self) -> Option<&AffettoConfig> {
+        match self {
+            Self::Affetto(c) => Some(c),
+            Self::AffettoUdp(c) => Some(&c.arm),
+            Self::Arm2(_) => None,
+        }
+    }
+
+    /// [`PlantConfig::affetto_arm`], to change.
+    pub fn affetto_arm_mut(&mut self) -> Option<&mut AffettoConfig> {
+        match self {
+            Self::Affetto(c) => Some(c),
+            Self::AffettoUdp(c) => Some(&mut c.arm),
+            Self::Arm2(_) => None,
+        }
     }
 }
 
-/// A plant setting that cannot be used, with the field it is in.
+/// A plant setting that cannot be used, with the field it is in (relative
+/// to the `[plant]` table).
 #[derive(Debug, thiserror::Error, PartialEq, Eq)]
 #[error("{field}: {message}")]
-pub struct SettingsError {
-    /// `control_hz` or `pidf`.
-    pub field: &'static str,
+pub struct ConfigError {
+    /// The field, e.g. `control_hz` or `arm.pidf`.
+    pub field: String,
     /// What is wrong.
     pub message: String,
 }
 
+impl ConfigError {
+    /// An error in `field`.
+    #[must_use]
+    pub fn new(field: &str, message: String) -> Self {
+        Self {
+            field: field.to_string(),
+            message,
+        }
+    }
+
+    /// The same error, its field inside the table `table`.
+    #[must_use]
+    pub fn under(self, table: &str) -> Self {
+        Self {
+            field: format!("{table}.{}", self.field),
+            message: self.message,
+        }
+    }
+}
+
 /// Code generic over the robot, called with the robot model of a
-/// [`PlantKind`] ([`PlantKind::visit`]): how a process that is generic over
+/// [`PlantConfig`] ([`PlantConfig::visit`]): how a process that is generic over
 /// [`Robot`] starts from a name in its configuration.
 pub trait RobotVisitor {
     /// What the visit returns.
@@ -139,30 +180,6 @@ impl PlantKind {
             Self::Arm2 => "arm2",
             Self::Affetto => "affetto",
             Self::AffettoUdp => "affetto-udp",
-        }
-    }
-
-    /// Calls `visitor` with this plant's robot model (default parameters,
-    /// and `settings` where the plant needs them). Settings that
-    /// [`PlantSettings::affetto`] refuses fall back to the defaults; the edge's
-    /// configuration refuses them first, naming the field.
-    pub fn visit<V: RobotVisitor>(self, settings: &PlantSettings, visitor: V) -> V::Output {
-        match self {
-            Self::Arm2 => visitor.visit(Arm2Robot {
-                derivative: settings.derivative,
-                ..Arm2Robot::default()
-            }),
-            Self::Affetto => visitor.visit(
-                settings
-                    .affetto()
-                    .unwrap_or_else(|_| AffettoRobot::default()),
-            ),
-            Self::AffettoUdp => visitor.visit(AffettoHardware {
-                model: settings
-                    .affetto()
-                    .unwrap_or_else(|_| AffettoRobot::default()),
-                udp: settings.affetto_udp,
-            }),
         }
     }
 

@@ -9,7 +9,7 @@ use clap::ValueEnum;
 use skillmem_lab::experiment::bootstrap::{self, Figure, RunnerFactory};
 use skillmem_lab::service::edges::{EdgeLink, EdgePool, PooledRunner};
 use skillmem_lab::service::spawn::{EdgeProcesses, EdgeProgram};
-use skillmem_robots::kind::{PlantKind, PlantSettings};
+use skillmem_robots::kind::{PlantConfig, PlantKind};
 use skillmem_shared::msg::NodeId;
 use skillmem_transport::{Node, ZenohConfig};
 
@@ -189,16 +189,18 @@ impl BootstrapArgs {
             figure.name,
             skill.plant
         );
-        let mut settings = PlantSettings::default();
-        if let Some(d) = derivative {
-            settings.derivative = d.into();
+        let mut plant_config = PlantConfig::of(skill.plant);
+        if let (Some(d), PlantConfig::Arm2(arm)) = (derivative, &mut plant_config) {
+            arm.derivative = d.into();
         }
         if let Some(m) = model {
             anyhow::ensure!(
                 edges == 0,
                 "--model runs in this process; spawned edges (--edges) run their own default plant"
             );
-            settings.affetto_model = m;
+            if let Some(arm) = plant_config.affetto_arm_mut() {
+                arm.model = m;
+            }
         }
         let out = out.unwrap_or_else(|| PathBuf::from("out").join(figure.name));
         let threads = threads
@@ -275,7 +277,7 @@ impl BootstrapArgs {
                     dmp: dmp.clone(),
                 })
             }),
-            None => bootstrap::in_process(figure, &settings),
+            None => bootstrap::in_process(figure, &plant_config)?,
         };
         // The oracle: cached in the output folder for these settings.
         // The key names every setting the oracle runs with: the skill's whole
@@ -287,8 +289,11 @@ impl BootstrapArgs {
         bootstrap::ORACLE_REPLAYS,
         env!("CARGO_PKG_VERSION"),
         bootstrap::oracle_spec(figure, config.law, config.ilc_gain_scale),
-        settings.affetto_model,
-        settings.derivative,
+        plant_config.affetto_arm().map(|a| a.model).unwrap_or_default(),
+        match plant_config {
+            PlantConfig::Arm2(arm) => arm.derivative,
+            _ => Default::default(),
+        },
         edge_bin
             .as_ref()
             .map_or(String::new(), |p| format!(" ({})", p.display())),

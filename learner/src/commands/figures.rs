@@ -6,7 +6,8 @@ use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 use skillmem_lab::experiment::fig8b;
-use skillmem_robots::kind::{PlantKind, PlantSettings};
+use skillmem_robots::kind::PlantKind;
+use skillmem_robots::robot::arm2::config::Arm2Config;
 use skillmem_shared::task::Task;
 
 use super::{check_load, check_plant, given_or};
@@ -144,13 +145,12 @@ impl Fig6Args {
         } = self;
         check_plant("fig6", PlantKind::Arm2, plant)?;
         check_load(load)?;
-        let mut settings = PlantSettings::default();
-        if let Some(d) = derivative {
-            settings.derivative = d.into();
-        }
+        let arm = Arm2Config {
+            derivative: derivative.map_or_else(Default::default, Into::into),
+        };
         let start = Instant::now();
         eprintln!("fig6: ILC on shapes #1, #50, #100 at {load} kg, each played on 100 shapes");
-        let result = skillmem_lab::experiment::fig6::run(load, &settings)?;
+        let result = skillmem_lab::experiment::fig6::run(load, &arm)?;
         let summary = skillmem_lab::experiment::fig6::write(&result, &out)?;
         println!("{summary}");
         eprintln!(

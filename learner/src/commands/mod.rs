@@ -18,7 +18,7 @@ pub mod service;
 use skillmem_lab::experiment::local;
 use skillmem_lab::runner::RolloutRunner;
 use skillmem_lab::skills::{self, SkillDef};
-use skillmem_robots::kind::{PlantKind, PlantSettings};
+use skillmem_robots::kind::{PlantConfig, PlantKind};
 use skillmem_robots::plant::affetto::AffettoModel;
 
 /// One in-process runner of `plant`'s skill, with Affetto's `model` (its
@@ -59,20 +59,16 @@ impl PlantRunner {
         );
         let skill = skills::for_plant(plant)?;
         let model = model.unwrap_or_default();
-        let settings = PlantSettings {
-            affetto_model: model,
-            ..PlantSettings::default()
-        };
+        let mut config = PlantConfig::of(plant);
+        if let Some(arm) = config.affetto_arm_mut() {
+            arm.model = model;
+        }
         let what = match plant {
             PlantKind::Affetto => format!("affetto, {model} model"),
             PlantKind::AffettoUdp => format!("affetto-udp, the {model} model's PIDF gains"),
             other => other.to_string(),
         };
-        Ok((
-            skill,
-            what,
-            local::factory(plant, &settings, (skill.spec)(0).dmp),
-        ))
+        Ok((skill, what, local::factory(&config, (skill.spec)(0).dmp)?))
     }
 }
 

@@ -61,7 +61,7 @@ impl EdgeChild {
         std::fs::write(
             &toml,
             format!(
-                "[edge]\nid = \"{id}\"\nskill = \"arm2\"\nplant = \"arm2\"\npacing = \"max\"\n\n[zenoh]\n{zenoh}\n"
+                "[edge]\nid = \"{id}\"\nskill = \"arm2\"\npacing = \"max\"\n\n[plant]\nkind = \"arm2\"\n\n[zenoh]\n{zenoh}\n"
             ),
         )
         .expect("edge config");

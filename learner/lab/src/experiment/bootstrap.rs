@@ -51,7 +51,7 @@ use skillmem_shared::dmp::Theta;
 use skillmem_shared::task::{AxisScale, Task};
 
 pub use super::local::RunnerFactory;
-use skillmem_robots::kind::PlantSettings;
+use skillmem_robots::kind::{ConfigError, PlantConfig};
 
 use crate::optimize::IlcLaw;
 use crate::plot::bootstrap::{BootstrapChart, Stat};
@@ -166,11 +166,13 @@ fn mean(x: &[f64]) -> f64 {
     x.iter().sum::<f64>() / x.len().max(1) as f64
 }
 
-/// The in-process runner factory (`--edges 0`) of the figure's skill, its
-/// plant with `settings`.
-#[must_use]
-pub fn in_process(figure: &Figure, settings: &PlantSettings) -> Box<RunnerFactory<'static>> {
-    super::local::factory(figure.skill.plant, settings, (figure.skill.spec)(0).dmp)
+/// The in-process runner factory (`--edges 0`) of the figure's skill, on
+/// the robot `plant` makes (the skill's plant, with its settings).
+pub fn in_process(
+    figure: &Figure,
+    plant: &PlantConfig,
+) -> Result<Box<RunnerFactory<'static>>, ConfigError> {
+    super::local::factory(plant, (figure.skill.spec)(0).dmp)
 }
 
 /// Runs one repetition with a runner from `runners`.
@@ -432,7 +434,7 @@ pub fn run(
         figure,
         config,
         threads,
-        in_process(figure, &PlantSettings::default()).as_ref(),
+        in_process(figure, &PlantConfig::of(figure.skill.plant))?.as_ref(),
         progress,
         &|| {},
         RunWith::default(),
@@ -789,7 +791,7 @@ mod oracle_tests {
         let path = dir.join("oracle.json");
         let test = vec![Task(vec![0.5, 1.0])];
         let made = AtomicUsize::new(0);
-        let inner = in_process(&FIG7, &PlantSettings::default());
+        let inner = in_process(&FIG7, &PlantConfig::of(FIG7.skill.plant)).expect("arm2");
         let runners = || {
             made.fetch_add(1, Ordering::Relaxed);
             inner()

@@ -18,7 +18,8 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Context;
-use skillmem_robots::kind::PlantSettings;
+use skillmem_robots::kind::PlantConfig;
+use skillmem_robots::robot::arm2::config::Arm2Config;
 use skillmem_robots::robot::shapes::ShapeFamily;
 use skillmem_shared::dmp::Theta;
 use skillmem_shared::task::Task;
@@ -42,14 +43,10 @@ pub struct Fig6Result {
     pub optimized: Vec<(usize, usize, Vec<f64>)>,
 }
 
-/// Runs the figure at `load_kg` with the arm2 PID of `settings`.
-pub fn run(load_kg: f64, settings: &PlantSettings) -> anyhow::Result<Fig6Result> {
+/// Runs the figure at `load_kg` on the arm2 of `arm`.
+pub fn run(load_kg: f64, arm: &Arm2Config) -> anyhow::Result<Fig6Result> {
     let spec = arm2_spec(0);
-    let make = factory(
-        skillmem_robots::kind::PlantKind::Arm2,
-        settings,
-        spec.dmp.clone(),
-    );
+    let make = factory(&PlantConfig::Arm2(*arm), spec.dmp.clone())?;
     let mut runner = make();
     let task = |i: usize| Task(vec![ShapeFamily::shape_of_index(i), load_kg]);
     let jobs = |theta: &Theta| {

@@ -7,7 +7,7 @@
 //! the plant a skill names.
 
 use skillmem_robots::job::JobBuilder;
-use skillmem_robots::kind::{PlantKind, PlantSettings, RobotVisitor};
+use skillmem_robots::kind::{ConfigError, PlantConfig, RobotVisitor};
 use skillmem_robots::robot::{Robot, RobotError};
 use skillmem_robots::station::play;
 use skillmem_shared::dmp::{DmpConfig, Theta};
@@ -55,14 +55,12 @@ impl<R: Robot> RolloutRunner for LocalRunner<R> {
 /// Makes the runner of one repetition: in process, or over edges.
 pub type RunnerFactory<'a> = dyn Fn() -> Box<dyn RolloutRunner + Send> + Sync + 'a;
 
-/// In-process runners of `plant`'s robot model (default parameters with
-/// `settings`), decoding θ with `dmp`.
-#[must_use]
+/// In-process runners of the robot `plant` makes, decoding θ with `dmp`;
+/// an error names the setting that is wrong.
 pub fn factory(
-    plant: PlantKind,
-    settings: &PlantSettings,
+    plant: &PlantConfig,
     dmp: DmpConfig,
-) -> Box<RunnerFactory<'static>> {
+) -> Result<Box<RunnerFactory<'static>>, ConfigError> {
     struct Make(DmpConfig);
     impl RobotVisitor for Make {
         type Output = Box<RunnerFactory<'static>>;
@@ -71,5 +69,5 @@ pub fn factory(
             Box::new(move || Box::new(LocalRunner::new(robot.clone(), dmp.clone())))
         }
     }
-    plant.visit(settings, Make(dmp))
+    plant.visit(Make(dmp))
 }

@@ -20,6 +20,7 @@
 //! * The DMP's phase runs over the whole rollout (x = 1 − n/(len − 1)), so
 //!   durations 16× apart share one θ layout of 6 × 22 values.
 
+pub mod config;
 mod hardware;
 pub mod ik;
 pub mod path;

@@ -12,6 +12,7 @@
 //!   runs the PID of [`crate::control::pid`] at 1 kHz plus the feed-forward
 //!   held per control period ([`station::Arm2Station`]).
 
+pub mod config;
 mod station;
 
 pub use station::{Arm2Setup, Arm2Station};

@@ -1,0 +1,125 @@
+//! Affetto's settings in an edge's configuration: the simulated arm
+//! (`[plant] kind = "affetto"`) and the robot over its UDP protocol
+//! (`kind = "affetto-udp"`).
+//!
+//! ```toml
+//! [plant]
+//! kind = "affetto"
+//! model = "flow"         # or "smooth": the simulated pneumatics and their PIDF gains
+//! control_hz = 30        # the PIDF's rate (Affetto's library: 30 Hz)
+//! [plant.pidf]           # per joint (6 values each); absent: the model's gains
+//! kp = [3, 3, 3, 3, 3, 3]
+//! ```
+//!
+//! ```toml
+//! [plant]
+//! kind = "affetto-udp"
+//! [plant.arm]            # the arm model the edge controls: as kind = "affetto"'s
+//! control_hz = 30
+//! [plant.udp]            # where the robot is (skillmem_robots::plant::affetto::udp)
+//! robot = "127.0.0.1:50010"
+//! listen = "127.0.0.1:50000"
+//! sensor_timeout_ms = 200
+//! ```
+
+use serde::{Deserialize, Serialize};
+
+use super::{AffettoHardware, AffettoRobot};
+use crate::control::pidf::PidfGains;
+use crate::kind::ConfigError;
+use crate::plant::affetto::udp::UdpSettings;
+use crate::plant::affetto::{AffettoModel, AffettoParams};
+
+/// The simulated arm's settings, and the arm model of an `affetto-udp` edge.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AffettoConfig {
+    /// `"flow"` (the default) or `"smooth"`: the simulated arm's pneumatics,
+    /// and whose default PIDF gains the edge runs.
+    #[serde(default)]
+    pub model: AffettoModel,
+    /// The PIDF's rate, Hz (Affetto's library: 30).
+    #[serde(default = "default_control_hz")]
+    pub control_hz: f64,
+    /// The PIDF's gains; absent: the model's ([`PidfGains::of_model`]:
+    /// `flow` [`PidfGains::default`], `smooth` [`PidfGains::smooth`]).
+    #[serde(default)]
+    pub pidf: Option<PidfGains>,
+}
+
+fn default_control_hz() -> f64 {
+    30.0
+}
+
+impl Default for AffettoConfig {
+    fn default() -> Self {
+        Self {
+            model: AffettoModel::default(),
+            control_hz: default_control_hz(),
+            pidf: None,
+        }
+    }
+}
+
+impl AffettoConfig {
+    /// The PIDF gains in force: the given ones, else the model's defaults.
+    #[must_use]
+    pub fn pidf_gains(&self) -> PidfGains {
+        self.pidf.unwrap_or_else(|| PidfGains::of_model(self.model))
+    }
+}
+
+impl TryFrom<&AffettoConfig> for AffettoRobot {
+    type Error = ConfigError;
+
+    /// The arm model with these gains and this rate; an error names the field.
+    fn try_from(c: &AffettoConfig) -> Result<Self, ConfigError> {
+        // The skill's DMP (k_s = 400) decodes stably while √k_s·Δ < 1, i.e.
+        // above 20 Hz.
+        if !(c.control_hz.is_finite() && (20.0..=1000.0).contains(&c.control_hz)) {
+            return Err(ConfigError::new(
+                "control_hz",
+                format!(
+                    "{} is not in 20–1000 (below 20 Hz the skill's DMP decode is unstable)",
+                    c.control_hz
+                ),
+            ));
+        }
+        let pidf = |e: &dyn std::fmt::Display| ConfigError::new("pidf", e.to_string());
+        let gains = c.pidf_gains();
+        gains.validate().map_err(|e| pidf(&e))?;
+        AffettoRobot::new(
+            AffettoParams {
+                control_period_s: 1.0 / c.control_hz,
+                ..AffettoParams::of_model(c.model)
+            },
+            gains,
+        )
+        .map_err(|e| pidf(&e))
+    }
+}
+
+/// Affetto over its UDP protocol: the arm model the edge controls, and
+/// where the robot is.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AffettoUdpConfig {
+    /// The arm model: gains, rate, whose defaults (`model`).
+    #[serde(default)]
+    pub arm: AffettoConfig,
+    /// The robot's and this controller's addresses, the sensor time-out.
+    #[serde(default)]
+    pub udp: UdpSettings,
+}
+
+impl TryFrom<&AffettoUdpConfig> for AffettoHardware {
+    type Error = ConfigError;
+
+    /// The robot behind UDP; an error names the field (under `arm.`).
+    fn try_from(c: &AffettoUdpConfig) -> Result<Self, ConfigError> {
+        Ok(AffettoHardware {
+            model: AffettoRobot::try_from(&c.arm).map_err(|e| e.under("arm"))?,
+            udp: c.udp,
+        })
+    }
+}
