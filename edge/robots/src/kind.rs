@@ -24,8 +24,7 @@ use crate::robot::Robot;
 /// configuration type. [`PlantConfig::visit`] builds the validated robot
 /// (`TryFrom`) or names the field that is wrong; nothing falls back to a
 /// default.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case")]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum PlantConfig {
     /// `kind = "arm2"`.
     Arm2(Arm2Config),
