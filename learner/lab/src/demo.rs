@@ -10,9 +10,15 @@
 //! version n = 0..samples, spread over the edges. The memory is durable, in
 //! `DIR/memory` (made new each run; see [`crate::store`]).
 //!
-//! `DIR/summary.json`: `{"edges": [{"id", "rollouts"}], "samples",
+//! `DIR/summary.json`: `{"skill", "edges": [{"id", "rollouts"}], "samples",
 //! "test_mse": [n = 0..samples], "zero_ffwd_mse", "tasks": [...], "wall_s",
 //! "memory_dir"}`.
+//!
+//! With several skills (`--skills arm2,affetto`) the one learner serves and
+//! trains each at once (a thread per session, one zenoh session), each on
+//! `edges` edges of its own plant (`<skill>-edge-i`, ports after the
+//! previous skill's), its memory, summary and recording in `DIR/<skill>/`
+//! and its test set that skill's (Affetto: fig9's nine tasks).
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -30,11 +36,13 @@ use crate::service::learner::LearnerService;
 use crate::service::session::{evaluate, train};
 use crate::service::spawn::{EdgeProcesses, EdgeProgram};
 use crate::skill::Skill;
-use crate::skills::arm2::ARM2;
+use crate::skills::SkillDef;
 
 /// Demo parameters.
 #[derive(Clone, Debug)]
 pub struct DemoConfig {
+    /// The skills to train, each on its own edges (the README's demo: arm2).
+    pub skills: Vec<&'static SkillDef>,
     /// Training samples.
     pub samples: usize,
     /// Edge processes.
@@ -47,7 +55,8 @@ pub struct DemoConfig {
     pub port: u16,
     /// Edge program (`skillmem-edge`); default: this executable's `edge-worker`.
     pub edge_program: Option<PathBuf>,
-    /// Record every rollout and task into `DIR/demo.mcap`.
+    /// Record every rollout and task into `DIR/demo.mcap` (several skills:
+    /// `DIR/<skill>/demo.mcap`).
     pub record: Option<PathBuf>,
 }
 
@@ -67,28 +76,30 @@ pub struct TaskSummary {
     pub n: usize,
     /// Edge that learnt it.
     pub edge: String,
-    /// Shape s.
-    pub shape: f64,
-    /// Load, kg.
-    pub load_kg: f64,
+    /// The task, by its axes' names (arm2: `shape`, `load_kg`; Affetto:
+    /// `shape`, `duration_s`).
+    #[serde(flatten)]
+    pub task: std::collections::BTreeMap<String, f64>,
     /// ILC rollouts.
     pub rollouts: usize,
-    /// MSE with PS(τ), rad².
+    /// MSE with PS(τ), in the skill's unit (arm2 rad², Affetto %²).
     pub first_mse: f64,
-    /// Best MSE, rad².
+    /// Best MSE.
     pub best_mse: f64,
 }
 
 /// `summary.json`.
 #[derive(Clone, Debug, Serialize)]
 pub struct DemoSummary {
+    /// The skill.
+    pub skill: String,
     /// Edges and their rollouts.
     pub edges: Vec<EdgeSummary>,
     /// Samples consolidated.
     pub samples: usize,
-    /// Mean test MSE after n samples, n = 0..samples, rad².
+    /// Mean test MSE after n samples, n = 0..samples, in the skill's unit.
     pub test_mse: Vec<f64>,
-    /// Mean test MSE with zero feed-forward, rad².
+    /// Mean test MSE with zero feed-forward.
     pub zero_ffwd_mse: f64,
     /// Training tasks.
     pub tasks: Vec<TaskSummary>,
@@ -102,14 +113,10 @@ fn mean(x: &[f64]) -> f64 {
     x.iter().sum::<f64>() / x.len().max(1) as f64
 }
 
-/// Runs the demo and writes `DIR/summary.json`.
-pub fn run(cfg: &DemoConfig) -> anyhow::Result<DemoSummary> {
+/// Runs the demo and writes each skill's `summary.json`.
+pub fn run(cfg: &DemoConfig) -> anyhow::Result<Vec<DemoSummary>> {
+    anyhow::ensure!(!cfg.skills.is_empty(), "the demo needs a skill");
     let start = Instant::now();
-    let recorder = cfg
-        .record
-        .as_ref()
-        .map(|dir| Recorder::create(&dir.join("demo.mcap"), ARM2.name))
-        .transpose()?;
     let node = Arc::new(
         Node::open(&ZenohConfig::loopback(cfg.port, &[])).with_context(|| {
             format!(
@@ -118,45 +125,122 @@ pub fn run(cfg: &DemoConfig) -> anyhow::Result<DemoSummary> {
             )
         })?,
     );
-    // The demo's memory is durable too, in its output folder, and new each
-    // run (a second run would otherwise resume the first one's memory).
-    let memory_dir = cfg.out.join("memory");
-    match std::fs::remove_dir_all(&memory_dir) {
-        Ok(()) => {}
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-        Err(e) => return Err(e).with_context(|| format!("cannot clear {}", memory_dir.display())),
-    }
-    let (skill, _) = Skill::open((ARM2.spec)(cfg.seed), &memory_dir)?;
-    let service = LearnerService::start_with(
-        node,
-        skill,
-        NodeId::new("learner")?,
-        Duration::from_secs(60),
-    )?;
+    let several = cfg.skills.len() > 1;
+    // Every skill's service first, then a session per skill at once.
+    let services = cfg
+        .skills
+        .iter()
+        .map(|skill| {
+            let dir = if several {
+                cfg.out.join(skill.name)
+            } else {
+                cfg.out.clone()
+            };
+            // The demo's memory is durable too, in its output folder, and new
+            // each run (a second run would otherwise resume the first one's).
+            let memory_dir = dir.join("memory");
+            match std::fs::remove_dir_all(&memory_dir) {
+                Ok(()) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                Err(e) => {
+                    return Err(e).with_context(|| format!("cannot clear {}", memory_dir.display()))
+                }
+            }
+            let (learning, _) = Skill::open((skill.spec)(cfg.seed), &memory_dir)?;
+            let service = LearnerService::start_with(
+                node.clone(),
+                learning,
+                NodeId::new("learner")?,
+                Duration::from_secs(60),
+            )?;
+            Ok((*skill, dir, memory_dir, service))
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let summaries = std::thread::scope(|scope| {
+        let runs: Vec<_> = services
+            .iter()
+            .enumerate()
+            .map(|(i, (skill, dir, memory_dir, service))| {
+                let first_port = cfg.port + 1 + (i * cfg.edges) as u16;
+                scope.spawn(move || {
+                    run_skill(
+                        cfg, skill, service, first_port, dir, memory_dir, start, several,
+                    )
+                })
+            })
+            .collect();
+        runs.into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err(anyhow::anyhow!("a demo session panicked")))
+            })
+            .collect::<anyhow::Result<Vec<_>>>()
+    })?;
+    Ok(summaries)
+}
+
+/// One skill's part of the demo: its edges, its session, its test set.
+#[allow(clippy::too_many_arguments)]
+fn run_skill(
+    cfg: &DemoConfig,
+    skill: &SkillDef,
+    service: &LearnerService,
+    first_port: u16,
+    dir: &Path,
+    memory_dir: &Path,
+    start: Instant,
+    several: bool,
+) -> anyhow::Result<DemoSummary> {
+    let tag = if several {
+        format!("{}: ", skill.name)
+    } else {
+        String::new()
+    };
+    let recorder = cfg
+        .record
+        .as_ref()
+        .map(|d| {
+            let d = if several {
+                d.join(skill.name)
+            } else {
+                d.clone()
+            };
+            Recorder::create(&d.join("demo.mcap"), skill.name)
+        })
+        .transpose()?;
     eprintln!(
-        "demo: learner on tcp/127.0.0.1:{}, starting {} simulated arm2 edges",
-        cfg.port, cfg.edges
+        "demo: {tag}learner on tcp/127.0.0.1:{}, starting {} simulated {} edges",
+        cfg.port, cfg.edges, skill.plant
     );
     let program = match &cfg.edge_program {
         Some(p) => EdgeProgram::skillmem_edge(p.clone()),
         None => EdgeProgram::this_executable()?,
+    }
+    .with_plant(skill.plant);
+    let prefix = if several {
+        format!("{}-edge-", skill.name)
+    } else {
+        "edge-".to_string()
     };
-    let _edges = EdgeProcesses::spawn(&program, "edge-", cfg.edges, cfg.port + 1, cfg.port, "max")?;
+    let _edges = EdgeProcesses::spawn(&program, &prefix, cfg.edges, first_port, cfg.port, "max")?;
     let live = service
         .link()
         .wait_for_edges(cfg.edges, Duration::from_secs(60));
     anyhow::ensure!(
         live.len() >= cfg.edges,
-        "only {} of {} edges came up within 60 s",
+        "{tag}only {} of {} edges came up within 60 s",
         live.len(),
         cfg.edges
     );
     service.greet_new_edges(Duration::ZERO);
     // Version 0, the untrained memory: θ = 0, i.e. zero feed-forward.
     let untrained = service.latest();
-
-    let tasks = crate::seeds::session_tasks(cfg.seed, cfg.samples, ARM2.sample);
-    let bar = ProgressBar::new(cfg.samples as u64);
+    let tasks = crate::seeds::session_tasks(cfg.seed, cfg.samples, skill.sample);
+    let bar = if several {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(cfg.samples as u64)
+    };
     bar.set_style(
         ProgressStyle::with_template(
             "{elapsed_precise} [{bar:30}] {pos}/{len} samples, ETA {eta} {msg}",
@@ -164,18 +248,18 @@ pub fn run(cfg: &DemoConfig) -> anyhow::Result<DemoSummary> {
         .unwrap_or_else(|_| ProgressStyle::default_bar())
         .progress_chars("=> "),
     );
-    let plain = !std::io::stderr().is_terminal();
+    let plain = several || !std::io::stderr().is_terminal();
     let session = train(
-        &service,
+        service,
         tasks,
         &live,
         &|edge, r| {
             let line = format!(
-                "sample {} from {edge}: {} rollouts, MSE {:.2e} → {:.2e} rad²",
-                r.version, r.rollouts, r.first_mse, r.best_mse
+                "sample {} from {edge}: {} rollouts, MSE {:.2e} → {:.2e} {}",
+                r.version, r.rollouts, r.first_mse, r.best_mse, skill.mse_unit
             );
             if plain {
-                eprintln!("  {line}");
+                eprintln!("  {tag}{line}");
             }
             bar.set_message(line);
             bar.inc(1);
@@ -183,12 +267,12 @@ pub fn run(cfg: &DemoConfig) -> anyhow::Result<DemoSummary> {
         recorder.as_ref(),
     )?;
     bar.finish_and_clear();
-
+    let test = (skill.test_set)();
     eprintln!(
-        "demo: evaluating {} model versions on the 15-task test set",
-        session.snapshots.len() + 1
+        "demo: {tag}evaluating {} model versions on the {}-task test set",
+        session.snapshots.len() + 1,
+        test.len()
     );
-    let test = (ARM2.test_set)();
     let mut models = vec![untrained];
     models.extend(session.snapshots.iter().cloned());
     let mse = evaluate(service.link(), &live, &models, &test, recorder.as_ref())?;
@@ -197,9 +281,10 @@ pub fn run(cfg: &DemoConfig) -> anyhow::Result<DemoSummary> {
     }
     let test_mse: Vec<f64> = mse.iter().map(|m| mean(m)).collect();
     let zero_ffwd_mse = test_mse[0];
-
     let per_edge = service.link().rollouts_per_edge();
+    let axes = (skill.spec)(cfg.seed).space.axes().to_vec();
     let summary = DemoSummary {
+        skill: skill.name.to_string(),
         edges: live
             .iter()
             .map(|e| EdgeSummary {
@@ -217,17 +302,20 @@ pub fn run(cfg: &DemoConfig) -> anyhow::Result<DemoSummary> {
             .map(|(i, (edge, r))| TaskSummary {
                 n: i + 1,
                 edge: edge.to_string(),
-                shape: r.task.0[0],
-                load_kg: r.task.0[1],
+                task: axes
+                    .iter()
+                    .map(|a| a.name.clone())
+                    .zip(r.task.0.iter().copied())
+                    .collect(),
                 rollouts: r.rollouts,
                 first_mse: r.first_mse,
                 best_mse: r.best_mse,
             })
             .collect(),
         wall_s: start.elapsed().as_secs_f64(),
-        memory_dir,
+        memory_dir: memory_dir.to_path_buf(),
     };
-    write(&summary, &cfg.out)?;
+    write(&summary, dir)?;
     Ok(summary)
 }
 
@@ -242,15 +330,12 @@ fn write(summary: &DemoSummary, dir: &Path) -> anyhow::Result<()> {
 /// The final table.
 #[must_use]
 pub fn table(s: &DemoSummary) -> String {
-    let mut out = String::new();
-    out += &format!("{:<10} {:>9}\n", "edge", "rollouts");
+    let mut out = format!("skill {}\n\n", s.skill);
+    out += &format!("{:<16} {:>9}\n", "edge", "rollouts");
     for e in &s.edges {
-        out += &format!("{:<10} {:>9}\n", e.id, e.rollouts);
+        out += &format!("{:<16} {:>9}\n", e.id, e.rollouts);
     }
-    out += &format!(
-        "\n{:>3} {:>14} {:>12}\n",
-        "n", "test_mse rad²", "/ zero ffwd"
-    );
+    out += &format!("\n{:>3} {:>14} {:>12}\n", "n", "test_mse", "/ zero ffwd");
     for (n, t) in s.test_mse.iter().enumerate() {
         out += &format!("{n:>3} {t:>14.4e} {:>12.4}\n", t / s.zero_ffwd_mse);
     }

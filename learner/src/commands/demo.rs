@@ -5,14 +5,19 @@ use std::path::PathBuf;
 
 use skillmem_lab::demo::{self, DemoConfig};
 
-/// A learner and simulated arm2 edges over loopback zenoh, a training
-/// session, the test set after every model version.
+/// A learner and simulated edges over loopback zenoh, a training session
+/// per skill, the test set after every model version.
 #[derive(clap::Args, Clone)]
 pub struct DemoArgs {
+    /// The skills to train, comma-separated (arm2, affetto), all in this one
+    /// learner at once, each on --edges edges of its plant; with several,
+    /// each writes into DIR/<skill>/ [default: arm2].
+    #[arg(long, value_delimiter = ',', default_value = "arm2")]
+    skills: Vec<String>,
     /// Training samples.
     #[arg(long, default_value_t = 8)]
     samples: usize,
-    /// Simulated edges (processes).
+    /// Simulated edges (processes) per skill.
     #[arg(long, default_value_t = 2)]
     edges: usize,
     /// Seed of the tasks and the memory.
@@ -27,7 +32,8 @@ pub struct DemoArgs {
     /// Edge program (e.g. target/release/skillmem-edge); default: this binary's edge-worker.
     #[arg(long)]
     edge_bin: Option<PathBuf>,
-    /// Record every rollout (per edge) and task into DIR/demo.mcap.
+    /// Record every rollout (per edge) and task into DIR/demo.mcap (several
+    /// skills: DIR/<skill>/demo.mcap).
     #[arg(long, value_name = "DIR")]
     record: Option<PathBuf>,
 }
@@ -36,6 +42,7 @@ impl DemoArgs {
     /// Runs the demo and prints its table.
     pub fn run(self) -> anyhow::Result<()> {
         let DemoArgs {
+            skills,
             samples,
             edges,
             seed,
@@ -45,7 +52,20 @@ impl DemoArgs {
             record,
         } = self;
         anyhow::ensure!(edges > 0, "--edges must be at least 1");
-        let summary = demo::run(&DemoConfig {
+        let skills = skills
+            .iter()
+            .map(|name| skillmem_lab::skills::find(name))
+            .collect::<Result<Vec<_>, _>>()?;
+        for (i, s) in skills.iter().enumerate() {
+            anyhow::ensure!(
+                !skills[..i].iter().any(|t| t.name == s.name),
+                "--skills names {} twice",
+                s.name
+            );
+        }
+        let several = skills.len() > 1;
+        let summaries = demo::run(&DemoConfig {
+            skills,
             samples,
             edges,
             seed,
@@ -54,8 +74,15 @@ impl DemoArgs {
             edge_program: edge_bin,
             record,
         })?;
-        println!("{}", demo::table(&summary));
-        eprintln!("wrote {}", out.join("summary.json").display());
+        for summary in &summaries {
+            println!("{}", demo::table(summary));
+            let dir = if several {
+                out.join(&summary.skill)
+            } else {
+                out.clone()
+            };
+            eprintln!("wrote {}", dir.join("summary.json").display());
+        }
         Ok(())
     }
 }

@@ -3,6 +3,10 @@
 //!
 //! The learner's configuration file (`--config`, deploy/learner.toml) gives
 //! every setting; each flag given overrides its field (as the edge's do).
+//! A file with `[[skill]]` tables (deploy/learner-multi.toml) serves each of
+//! its skills in this one process, on one zenoh session: each its own
+//! memory, keys, model versions and, with `train`, session (one thread
+//! each).
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -21,14 +25,16 @@ use skillmem_transport::{Node, ZenohConfig};
 /// The learner service's settings: a file, and flags over it.
 #[derive(clap::Args, Clone)]
 pub struct ServiceArgs {
-    /// Learner configuration file (TOML, see deploy/learner.toml); the flags
-    /// below override it, field by field.
+    /// Learner configuration file (TOML, see deploy/learner.toml, or
+    /// deploy/learner-multi.toml for several skills); the flags below
+    /// override it, field by field (a session flag, every skill's).
     #[arg(long)]
     config: Option<PathBuf>,
     /// Learner name [default: learner-1, or the file's].
     #[arg(long)]
     id: Option<NodeId>,
-    /// Skill to serve, arm2 or affetto [default: arm2, or the file's].
+    /// Skill to serve, arm2 or affetto [default: arm2, or the file's; of a
+    /// file of several skills, that one alone].
     #[arg(long)]
     skill: Option<String>,
     /// zenoh endpoint to listen on (repeatable) [default: tcp/127.0.0.1:7447,
@@ -44,7 +50,8 @@ pub struct ServiceArgs {
     zenoh_config: Option<PathBuf>,
     /// The durable skill memory: every consolidated sample journalled here
     /// (flushed before its model version is published), snapshots, and the
-    /// state recovered from it at start-up; created if absent.
+    /// state recovered from it at start-up; created if absent (one skill
+    /// only).
     #[arg(long, value_name = "DIR")]
     memory: Option<PathBuf>,
 }
@@ -104,15 +111,21 @@ pub struct TrainArgs {
 impl ServiceArgs {
     /// `serve`: the service until Ctrl-C.
     pub fn run(self) -> anyhow::Result<()> {
-        let args = self;
         let shutdown = shutdown_flag()?;
-        let settings = service_settings(&args)?;
-        let service = start_service(&settings, serve_spec(&settings)?)?;
+        let settings = service_settings(&self)?;
+        let node = open_node(&settings)?;
+        let services = settings
+            .skills
+            .iter()
+            .map(|served| start_service(&node, &settings.id, served, serve_spec(served)?))
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        let names: Vec<&str> = settings.skills.iter().map(|s| s.skill.name).collect();
         eprintln!(
             "learner {} serving skill {}; Ctrl-C stops",
-            settings.id, settings.skill.name
+            settings.id,
+            names.join(", ")
         );
-        serve_until(&service, &shutdown);
+        serve_until(&services, &shutdown);
         Ok(())
     }
 }
@@ -131,62 +144,120 @@ impl TrainArgs {
         } = self;
         let shutdown = shutdown_flag()?;
         let settings = service_settings(&args)?;
-        let skill = settings.skill;
-        let recorder = record
-            .map(|dir| {
-                skillmem_lab::record::Recorder::create(
-                    &dir.join(format!("{}-train.mcap", skill.name)),
-                    skill.name,
-                )
-            })
-            .transpose()?;
-        let s = &settings.session;
-        let samples = samples.unwrap_or(s.samples);
-        let seed = seed.unwrap_or(s.seed);
-        let min_edges = min_edges.unwrap_or(s.min_edges);
-        let wait_s = wait_s.unwrap_or(s.wait_s);
-        anyhow::ensure!(min_edges >= 1, "--min-edges must be at least 1");
-        let service = start_service(&settings, (settings.skill.spec)(seed))?;
-        let live = service
-            .link()
-            .wait_for_edges(min_edges, Duration::from_secs(wait_s));
-        anyhow::ensure!(
-            live.len() >= min_edges,
-            "only {} of {min_edges} edges within {wait_s} s",
-            live.len()
-        );
-        service.greet_new_edges(Duration::ZERO);
-        let tasks = skillmem_lab::seeds::session_tasks(seed, samples, skill.sample);
-        let left = skillmem_lab::service::session::remaining(&service, seed, tasks.clone());
-        if left.len() < samples {
-            eprintln!(
-                "resuming session {seed}: {} of {samples} tasks consolidated already",
-                samples - left.len()
-            );
+        let node = open_node(&settings)?;
+        // Every skill's service first, so that each answers (status,
+        // predict, its latest model) while any of them trains.
+        let mut runs = Vec::new();
+        for served in &settings.skills {
+            let s = &served.session;
+            let session = SessionConfig {
+                samples: samples.unwrap_or(s.samples),
+                seed: seed.unwrap_or(s.seed),
+                min_edges: min_edges.unwrap_or(s.min_edges),
+                wait_s: wait_s.unwrap_or(s.wait_s),
+            };
+            anyhow::ensure!(session.min_edges >= 1, "--min-edges must be at least 1");
+            let service = start_service(
+                &node,
+                &settings.id,
+                served,
+                (served.skill.spec)(session.seed),
+            )?;
+            runs.push((served.skill, session, service));
         }
-        eprintln!("training {} tasks on {} edges", left.len(), live.len());
-        let _result = train_session(
-            &service,
-            seed,
-            tasks,
-            &live,
-            &|edge, r| {
-                eprintln!(
-                    "  version {} from {edge}: {} rollouts, MSE {:.2e} → {:.2e} {}",
-                    r.version, r.rollouts, r.first_mse, r.best_mse, skill.mse_unit
-                );
-            },
-            recorder.as_ref(),
-        )?;
-        eprintln!("session done: model version {}", service.latest().version);
-        if let Some(r) = recorder {
-            r.finish_and_report()?;
-        }
+        let tagged = runs.len() > 1;
+        let runs_ref = &runs;
+        std::thread::scope(|scope| {
+            let sessions: Vec<_> = runs_ref
+                .iter()
+                .map(|(skill, session, service)| {
+                    let record = record.as_deref();
+                    scope.spawn(move || train_skill(skill, session, service, record, tagged))
+                })
+                .collect();
+            sessions
+                .into_iter()
+                .map(|h| {
+                    h.join()
+                        .unwrap_or_else(|_| Err(anyhow::anyhow!("a session panicked")))
+                })
+                .collect::<anyhow::Result<Vec<()>>>()
+        })?;
         if keep_serving {
-            serve_until(&service, &shutdown);
+            let services: Vec<LearnerService> = runs.into_iter().map(|r| r.2).collect();
+            serve_until(&services, &shutdown);
         }
         Ok(())
     }
+}
+
+/// One skill's training session on its live edges (`tagged`: its log lines
+/// name the skill, as when a learner trains several).
+fn train_skill(
+    skill: &SkillDef,
+    session: &SessionConfig,
+    service: &LearnerService,
+    record: Option<&std::path::Path>,
+    tagged: bool,
+) -> anyhow::Result<()> {
+    let tag = if tagged {
+        format!("{}: ", skill.name)
+    } else {
+        String::new()
+    };
+    let recorder = record
+        .map(|dir| {
+            skillmem_lab::record::Recorder::create(
+                &dir.join(format!("{}-train.mcap", skill.name)),
+                skill.name,
+            )
+        })
+        .transpose()?;
+    let SessionConfig {
+        samples,
+        seed,
+        min_edges,
+        wait_s,
+    } = *session;
+    let live = service
+        .link()
+        .wait_for_edges(min_edges, Duration::from_secs(wait_s));
+    anyhow::ensure!(
+        live.len() >= min_edges,
+        "{tag}only {} of {min_edges} edges within {wait_s} s",
+        live.len()
+    );
+    service.greet_new_edges(Duration::ZERO);
+    let tasks = skillmem_lab::seeds::session_tasks(seed, samples, skill.sample);
+    let left = skillmem_lab::service::session::remaining(service, seed, tasks.clone());
+    if left.len() < samples {
+        eprintln!(
+            "{tag}resuming session {seed}: {} of {samples} tasks consolidated already",
+            samples - left.len()
+        );
+    }
+    eprintln!("{tag}training {} tasks on {} edges", left.len(), live.len());
+    let _result = train_session(
+        service,
+        seed,
+        tasks,
+        &live,
+        &|edge, r| {
+            eprintln!(
+                "{tag}  version {} from {edge}: {} rollouts, MSE {:.2e} → {:.2e} {}",
+                r.version, r.rollouts, r.first_mse, r.best_mse, skill.mse_unit
+            );
+        },
+        recorder.as_ref(),
+    )?;
+    eprintln!(
+        "{tag}session done: model version {}",
+        service.latest().version
+    );
+    if let Some(r) = recorder {
+        r.finish_and_report()?;
+    }
+    Ok(())
 }
 
 /// A flag set by SIGINT and SIGTERM.
@@ -199,15 +270,20 @@ fn shutdown_flag() -> anyhow::Result<Arc<AtomicBool>> {
     Ok(flag)
 }
 
+/// One skill the learner serves: its definition, session and memory.
+struct Served {
+    skill: &'static SkillDef,
+    /// Its `[session]` (or `[skill.session]`), or the defaults.
+    session: SessionConfig,
+    memory: Option<PathBuf>,
+}
+
 /// What a learner service runs with: its configuration file (or the
 /// defaults), with the flags given over it.
 struct Settings {
     id: NodeId,
-    skill: &'static SkillDef,
     zenoh: ZenohConfig,
-    /// The file's `[session]`, or the defaults.
-    session: SessionConfig,
-    memory: Option<PathBuf>,
+    skills: Vec<Served>,
 }
 
 /// The service's settings: the file's fields, each flag given overriding
@@ -218,26 +294,63 @@ fn service_settings(args: &ServiceArgs) -> anyhow::Result<Settings> {
         .as_deref()
         .map(LearnerConfig::load)
         .transpose()?;
-    let skill = match (&args.skill, &file) {
-        (Some(name), _) => skills::find(name)?,
-        (None, Some(c)) => skills::find(c.skill.as_str())?,
-        (None, None) => skills::find("arm2")?,
-    };
     let id = match (&args.id, &file) {
         (Some(id), _) => id.clone(),
         (None, Some(c)) => c.id.clone(),
         (None, None) => NodeId::new("learner-1")?,
     };
-    let (zenoh, session, memory_dir) = match file {
-        Some(c) => (c.zenoh, c.session, c.memory_dir),
-        None => (default_zenoh(), SessionConfig::default(), None),
+    let (zenoh, mut skills) = match file {
+        Some(c) => (
+            c.zenoh,
+            c.skills
+                .into_iter()
+                .map(|s| {
+                    Ok(Served {
+                        skill: skills::find(s.skill.as_str())?,
+                        session: s.session,
+                        memory: s.memory_dir,
+                    })
+                })
+                .collect::<anyhow::Result<Vec<_>>>()?,
+        ),
+        None => (
+            default_zenoh(),
+            vec![Served {
+                skill: skills::find(skillmem_lab::config::DEFAULT_SKILL)?,
+                session: SessionConfig::default(),
+                memory: None,
+            }],
+        ),
     };
+    if let Some(name) = &args.skill {
+        let skill = skills::find(name)?;
+        match skills.iter().position(|s| s.skill.name == skill.name) {
+            Some(i) => skills = vec![skills.swap_remove(i)],
+            // One skill: the flag overrides its name.
+            None if skills.len() == 1 => skills[0].skill = skill,
+            None => anyhow::bail!(
+                "--skill {name}: the file serves {}",
+                skills
+                    .iter()
+                    .map(|s| s.skill.name)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }
+    }
+    if let Some(dir) = &args.memory {
+        anyhow::ensure!(
+            skills.len() == 1,
+            "--memory {} is one skill's directory; this learner serves {} skills (--skill picks one)",
+            dir.display(),
+            skills.len()
+        );
+        skills[0].memory = Some(dir.clone());
+    }
     Ok(Settings {
         id,
-        skill,
         zenoh: args.zenoh(zenoh),
-        session,
-        memory: args.memory.clone().or(memory_dir),
+        skills,
     })
 }
 
@@ -245,9 +358,9 @@ fn service_settings(args: &ServiceArgs) -> anyhow::Result<Settings> {
 /// was made with (`meta.json`: hidden units, ridge, forgetting, weight
 /// seed — e.g. `train --seed 5`'s), and `serve` serves it with those; a
 /// new memory gets the skill's defaults (seed 1).
-fn serve_spec(settings: &Settings) -> anyhow::Result<SkillSpec> {
-    let mut spec = (settings.skill.spec)(1);
-    if let Some(dir) = &settings.memory {
+fn serve_spec(served: &Served) -> anyhow::Result<SkillSpec> {
+    let mut spec = (served.skill.spec)(1);
+    if let Some(dir) = &served.memory {
         if let Some(meta) = skillmem_lab::store::read_meta(dir)
             .with_context(|| format!("memory directory {}", dir.display()))?
         {
@@ -257,8 +370,20 @@ fn serve_spec(settings: &Settings) -> anyhow::Result<SkillSpec> {
     Ok(spec)
 }
 
-fn start_service(settings: &Settings, spec: SkillSpec) -> anyhow::Result<LearnerService> {
-    let skill = match &settings.memory {
+/// The learner's one zenoh session, shared by every skill it serves.
+fn open_node(settings: &Settings) -> anyhow::Result<Arc<Node>> {
+    Ok(Arc::new(
+        Node::open(&settings.zenoh).context("cannot open the zenoh session")?,
+    ))
+}
+
+fn start_service(
+    node: &Arc<Node>,
+    id: &NodeId,
+    served: &Served,
+    spec: SkillSpec,
+) -> anyhow::Result<LearnerService> {
+    let skill = match &served.memory {
         Some(dir) => {
             let (skill, r) = skillmem_lab::skill::Skill::open(spec, dir)
                 .with_context(|| format!("memory directory {}", dir.display()))?;
@@ -279,14 +404,16 @@ fn start_service(settings: &Settings, spec: SkillSpec) -> anyhow::Result<Learner
         }
         None => skillmem_lab::skill::Skill::new(spec)?,
     };
-    let node = Arc::new(Node::open(&settings.zenoh).context("cannot open the zenoh session")?);
-    LearnerService::start_with(node, skill, settings.id.clone(), Duration::from_secs(60))
+    LearnerService::start_with(node.clone(), skill, id.clone(), Duration::from_secs(60))
 }
 
-/// Greets edges as they join (woken by their liveliness), and looks at
-/// `shutdown` at least every 100 ms.
-fn serve_until(service: &LearnerService, shutdown: &AtomicBool) {
+/// Greets every service's edges as they join (woken by their liveliness),
+/// and looks at `shutdown` at least every 100 ms.
+fn serve_until(services: &[LearnerService], shutdown: &AtomicBool) {
+    let wait = Duration::from_millis(100) / services.len().max(1) as u32;
     while !shutdown.load(Ordering::Relaxed) {
-        service.greet_new_edges(Duration::from_millis(100));
+        for service in services {
+            service.greet_new_edges(wait);
+        }
     }
 }

@@ -11,6 +11,7 @@ use skillmem_transport::Node;
 /// Waits until an edge's JSON status satisfies `ready` (bounded): subscribes
 /// to its pushed changes, then asks once for the state before the
 /// subscription, then waits for changes — no polling.
+#[allow(dead_code)] // not every test binary that includes this module uses it
 pub fn wait_status(
     node: &Node,
     skill: &str,
@@ -98,6 +99,11 @@ impl KillOnDrop {
                 .spawn()
                 .expect("process starts"),
         )
+    }
+
+    /// Takes over a running child.
+    pub fn from_child(child: std::process::Child) -> Self {
+        Self(child)
     }
 
     /// SIGKILL now, and reap.
