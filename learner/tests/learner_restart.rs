@@ -15,7 +15,7 @@
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use skillmem_lab::service::spawn::{EdgeProcesses, EdgeProgram};
 use skillmem_lab::store::{self, export};
@@ -77,27 +77,8 @@ fn temp(name: &str) -> PathBuf {
 }
 
 /// Runs `c` to completion (≤ 120 s); returns its stderr.
-fn run(mut c: Command) -> String {
-    let mut child = c.stderr(Stdio::piped()).spawn().expect("learner starts");
-    let stderr = child.stderr.take().expect("piped");
-    let reader = std::thread::spawn(move || {
-        let mut s = String::new();
-        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
-            s.push_str(&line);
-            s.push('\n');
-        }
-        s
-    });
-    let deadline = Instant::now() + Duration::from_secs(120);
-    loop {
-        if let Some(status) = child.try_wait().expect("wait") {
-            let text = reader.join().expect("reader");
-            assert!(status.success(), "learner failed: {status}\n{text}");
-            return text;
-        }
-        assert!(Instant::now() < deadline, "learner did not finish in 120 s");
-        std::thread::sleep(Duration::from_millis(20));
-    }
+fn run(c: Command) -> String {
+    common::run_to_end(c, Duration::from_secs(120))
 }
 
 /// The arm2 edge `edge-1` (max pacing) on `port + 1`, connected to the learner's `port`.

@@ -14,7 +14,7 @@
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use skillmem_lab::service::spawn::{EdgeProcesses, EdgeProgram};
 use skillmem_lab::store::{self, export};
@@ -82,30 +82,8 @@ fn train(port: u16, config: &Path) -> Command {
 }
 
 /// Runs `c` to completion (≤ 240 s); returns its stderr.
-fn run(mut c: Command) -> String {
-    let mut child = c.spawn().expect("learner starts");
-    let stderr = child.stderr.take().expect("piped");
-    let reader = std::thread::spawn(move || {
-        let mut s = String::new();
-        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
-            s.push_str(&line);
-            s.push('\n');
-        }
-        s
-    });
-    let deadline = Instant::now() + Duration::from_secs(240);
-    loop {
-        if let Some(status) = child.try_wait().expect("wait") {
-            let text = reader.join().expect("reader");
-            assert!(status.success(), "learner failed: {status}\n{text}");
-            return text;
-        }
-        if Instant::now() > deadline {
-            let _ = child.kill();
-            panic!("learner did not finish in 240 s");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
+fn run(c: Command) -> String {
+    common::run_to_end(c, Duration::from_secs(240))
 }
 
 /// Edge `<plant>-1` of `plant` on `port`, connected to the learner's.

@@ -118,3 +118,36 @@ impl Drop for KillOnDrop {
         self.kill();
     }
 }
+
+/// Runs `c` to completion within `limit`, its stderr piped; returns that
+/// stderr, asserting the process succeeded (killed past the limit).
+#[allow(dead_code)]
+pub fn run_to_end(mut c: std::process::Command, limit: Duration) -> String {
+    use std::io::{BufRead, BufReader};
+    let mut child = c
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("process starts");
+    let stderr = child.stderr.take().expect("piped");
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+            s.push_str(&line);
+            s.push('\n');
+        }
+        s
+    });
+    let deadline = Instant::now() + limit;
+    loop {
+        if let Some(status) = child.try_wait().expect("wait") {
+            let text = reader.join().expect("reader");
+            assert!(status.success(), "process failed: {status}\n{text}");
+            return text;
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("process did not finish in {} s", limit.as_secs());
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
