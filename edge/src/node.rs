@@ -25,6 +25,7 @@
 //! `edge/<id>/telemetry` (drop), queryables `edge/<id>/exec` and
 //! `status/<id>` (see [`skillmem_shared::keys`]).
 
+use skillmem_shared::sync::lock;
 use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError, TryRecvError};
@@ -371,10 +372,6 @@ fn command_check(cmd: &RolloutCommand) -> Result<(), (&'static str, String)> {
         return Err(("not_finite", "τ is not finite".into()));
     }
     check_dmp(&cmd.dmp).map_err(|why| ("shape", why))
-}
-
-fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 /// The part of the status whose changes are pushed on `status/<id>`.

@@ -9,6 +9,7 @@
 //! * [`dmp`] — the DMP that encodes a feed-forward signal into θ (paper eq. 1–2);
 //! * [`rollout::RolloutRecord`] — what one execution of a task returns;
 //! * [`model::ElmModel`] — a published version of a skill memory (PS(τ));
+//! * [`sync`] — the one lock helper;
 //! * [`msg`], [`keys`], [`wire`] — the protocol: messages per direction,
 //!   every zenoh key with its payload type, and the one codec module.
 //!
@@ -22,5 +23,6 @@ pub mod model_check;
 pub mod msg;
 pub mod rollout;
 pub mod signal;
+pub mod sync;
 pub mod task;
 pub mod wire;

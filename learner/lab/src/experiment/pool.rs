@@ -7,6 +7,8 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Mutex, PoisonError};
 
+use skillmem_shared::sync::lock;
+
 /// Runs `job(i)` for `i in 0..count` on `threads` threads; the results in
 /// order of `i`, or the first error by `i`.
 pub fn run_all<T: Send>(
@@ -28,10 +30,7 @@ pub fn run_all<T: Send>(
                 if let Ok(r) = &result {
                     progress(r);
                 }
-                results
-                    .lock()
-                    .unwrap_or_else(PoisonError::into_inner)
-                    .push((i, result));
+                lock(&results).push((i, result));
             });
         }
     });

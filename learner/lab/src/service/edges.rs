@@ -6,6 +6,7 @@
 //! subscriber (`edge/*/record`) and are routed by [`RolloutId`] to the thread
 //! that waits for them. Live edges come from liveliness tokens.
 
+use skillmem_shared::sync::lock;
 use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc;
@@ -132,10 +133,6 @@ impl Shared {
             let _ = w.tx.send(report);
         }
     }
-}
-
-fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
 /// The learner's link to every edge of one skill.

@@ -7,7 +7,8 @@
 //! current version published again ([`LearnerService::greet_new_edges`]),
 //! besides querying `model/latest` itself at start.
 
-use std::sync::{Arc, Mutex, PoisonError};
+use skillmem_shared::sync::lock;
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use skillmem_shared::keys;
@@ -38,10 +39,6 @@ fn new_session() -> u64 {
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos() as u64);
     crate::seeds::splitmix64(t ^ (u64::from(std::process::id()) << 32)).max(1)
-}
-
-fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
 impl LearnerService {

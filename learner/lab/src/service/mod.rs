@@ -11,6 +11,23 @@
 //!   task and iterates ILC with the learner; consolidations are serialised;
 //! * [`work_queue`] — a session's tasks, taken, finished or given back;
 //! * [`spawn`] — simulated edge processes for demos, experiments and tests.
+//!
+//! # Locks
+//!
+//! Every mutex is taken with [`skillmem_shared::sync::lock`], and held only
+//! to read or change what it guards: no rollout, query, publication or
+//! wait runs under one. Two nestings exist, always in this order; any
+//! other lock is taken alone:
+//!
+//! ```text
+//! LearnerService.latest → EdgeLink.live, EdgeLink.rejected   (the status queryable)
+//! EdgeLink.live         → EdgeLink.joined                    (an edge's liveliness appears)
+//! ```
+//!
+//! Alone: the skill (`LearnerService::skill`: θ₀, the delay prior and the
+//! floor under it; a consolidation and its snapshot under it, released
+//! before the version is published), `EdgeLink.waiting`, `.rollouts`,
+//! `.publishers`, `EdgePool.idle`, a session's result and its work queue.
 
 pub mod edges;
 pub mod learner;

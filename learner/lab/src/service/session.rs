@@ -15,6 +15,7 @@
 //! every edge is lost. A skill that probes its delay probes on the first
 //! edge that answers; those that did not are left out of the session.
 
+use skillmem_shared::sync::lock;
 use std::collections::VecDeque;
 use std::sync::{Mutex, PoisonError};
 use std::time::Duration;
@@ -40,10 +41,6 @@ pub struct SessionResult {
     pub reports: Vec<(NodeId, TaskReport)>,
     /// The model after each consolidation (`snapshots[n − 1]` has version n of this session).
     pub snapshots: Vec<ElmModel>,
-}
-
-fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
 /// An error with its causes, `outer: inner: …`.

@@ -41,7 +41,7 @@ impl<T> WorkQueue<T> {
     }
 
     fn lock(&self) -> MutexGuard<'_, State<T>> {
-        self.state.lock().unwrap_or_else(PoisonError::into_inner)
+        skillmem_shared::sync::lock(&self.state)
     }
 
     /// The next task; waits while the queue is empty and tasks are in
