@@ -36,14 +36,15 @@ use anyhow::Context;
 use skillmem_robots::job::JobBuilder;
 use skillmem_robots::kind::RobotVisitor;
 use skillmem_robots::plant::PlantCounters;
-use skillmem_robots::robot::Robot;
+use skillmem_robots::robot::{Robot, RobotError};
 use skillmem_robots::station::Station;
 use skillmem_shared::dmp::Theta;
 use skillmem_shared::keys;
 use skillmem_shared::model::ElmModel;
 use skillmem_shared::model_check::{check_dmp, Expected};
 use skillmem_shared::msg::{
-    EdgeStatus, ExecRequest, NodeId, RolloutCommand, RolloutId, RolloutOutcome, RolloutReport,
+    EdgeState, EdgeStatus, ExecRequest, NodeId, RolloutCommand, RolloutId, RolloutOutcome,
+    RolloutReport,
 };
 use skillmem_shared::task::Task;
 use skillmem_shared::task::TaskSpace;
@@ -130,7 +131,7 @@ pub fn run_robot<R: Robot>(
         model_learner: None,
         model_session: 0,
         rollouts: 0,
-        state: "idle".into(),
+        state: EdgeState::Idle,
         scheduling: format!("{pacing:?}: {scheduling}").to_lowercase(),
         timing: Default::default(),
         faults: 0,
@@ -357,21 +358,52 @@ const MAX_ABS_THETA: f64 = 1e9;
 /// What a command must be before a job is built from it: θ finite and
 /// bounded, a DMP of bounded size (the job's buffers grow with it). The
 /// task's range and θ's shape are the job builder's checks.
-fn command_check(cmd: &RolloutCommand) -> Result<(), (&'static str, String)> {
+fn command_check(cmd: &RolloutCommand) -> Result<(), Refusal> {
     let v = cmd.theta.values();
-    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-        return Err(("not_finite", format!("θ[{i}] = {} is not finite", v[i])));
+    if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+        return Err(Refusal::ThetaNotFinite {
+            index,
+            value: v[index],
+        });
     }
-    if let Some(i) = v.iter().position(|x| x.abs() > MAX_ABS_THETA) {
-        return Err((
-            "magnitude",
-            format!("|θ[{i}]| = {:e} > {MAX_ABS_THETA:e}", v[i].abs()),
-        ));
+    if let Some(index) = v.iter().position(|x| x.abs() > MAX_ABS_THETA) {
+        return Err(Refusal::ThetaMagnitude {
+            index,
+            value: v[index].abs(),
+        });
     }
     if cmd.task.0.iter().any(|x| !x.is_finite()) {
-        return Err(("not_finite", "τ is not finite".into()));
+        return Err(Refusal::TaskNotFinite);
     }
-    check_dmp(&cmd.dmp).map_err(|why| ("shape", why))
+    check_dmp(&cmd.dmp).map_err(Refusal::Dmp)
+}
+
+/// Why a rollout command is refused before a job is built from it.
+#[derive(Debug, thiserror::Error)]
+enum Refusal {
+    /// A θ value is NaN or infinite.
+    #[error("θ[{index}] = {value} is not finite")]
+    ThetaNotFinite { index: usize, value: f64 },
+    /// A θ value is beyond [`MAX_ABS_THETA`].
+    #[error("|θ[{index}]| = {value:e} > {MAX_ABS_THETA:e}")]
+    ThetaMagnitude { index: usize, value: f64 },
+    /// τ has a NaN or infinite component.
+    #[error("τ is not finite")]
+    TaskNotFinite,
+    /// The DMP is outside what an edge builds (`check_dmp`).
+    #[error("{0}")]
+    Dmp(String),
+}
+
+impl Refusal {
+    /// The status's `rejected` counter it goes under.
+    fn reason(&self) -> &'static str {
+        match self {
+            Self::ThetaNotFinite { .. } | Self::TaskNotFinite => "not_finite",
+            Self::ThetaMagnitude { .. } => "magnitude",
+            Self::Dmp(_) => "shape",
+        }
+    }
 }
 
 /// The part of the status whose changes are pushed on `status/<id>`.
@@ -396,11 +428,10 @@ impl Headline {
         s.faults = self.faults;
         s.malformed_packets = self.malformed;
         s.state = match (self.safe, self.busy) {
-            (true, false) => "safe",
-            (_, true) => "busy",
-            (false, false) => "idle",
-        }
-        .into();
+            (true, false) => EdgeState::Safe,
+            (_, true) => EdgeState::Busy,
+            (false, false) => EdgeState::Idle,
+        };
     }
 }
 
@@ -464,11 +495,8 @@ impl<R: Robot> Comms<R> {
         theta: &Theta,
         dmp: &skillmem_shared::dmp::DmpConfig,
         version: u64,
-    ) -> Result<Job<R::Setup>, String> {
-        let prepared = self
-            .builder
-            .build(task, theta, dmp)
-            .map_err(|e| e.to_string())?;
+    ) -> Result<Job<R::Setup>, RobotError> {
+        let prepared = self.builder.build(task, theta, dmp)?;
         Ok(Job {
             tag,
             setup: prepared.setup,
@@ -484,10 +512,10 @@ impl<R: Robot> Comms<R> {
         records: &skillmem_transport::Publisher<RolloutReport>,
     ) {
         let version = self.model.as_ref().map_or(0, |m| m.version);
-        if let Err((reason, why)) = command_check(&cmd) {
-            self.reject(reason);
-            tracing::warn!(edge = %self.id, "rollout command refused: {why}");
-            let report = self.report(cmd.id, version, RolloutOutcome::Failed(why));
+        if let Err(refusal) = command_check(&cmd) {
+            self.reject(refusal.reason());
+            tracing::warn!(edge = %self.id, "rollout command refused: {refusal}");
+            let report = self.report(cmd.id, version, RolloutOutcome::Failed(refusal.to_string()));
             let _ = records.put(&report);
             return;
         }
@@ -499,9 +527,9 @@ impl<R: Robot> Comms<R> {
             version,
         ) {
             Ok(job) => self.pending.push_back(job),
-            Err(reason) => {
+            Err(e) => {
                 self.reject("refused");
-                let report = self.report(cmd.id, version, RolloutOutcome::Failed(reason));
+                let report = self.report(cmd.id, version, RolloutOutcome::Failed(e.to_string()));
                 let _ = records.put(&report);
             }
         }
@@ -559,8 +587,8 @@ impl<R: Robot> Comms<R> {
                 self.exec_waiting.insert(n, responder);
                 self.pending.push_back(job);
             }
-            Err(reason) => {
-                let _ = responder.reply_err(&reason);
+            Err(e) => {
+                let _ = responder.reply_err(&e.to_string());
             }
         }
     }

@@ -87,7 +87,11 @@ fn the_udp_path_tracks_like_the_simulation_and_goes_safe_when_the_robot_falls_si
     // The edge came up before the robot: it vents and waits, no fault.
     std::thread::sleep(Duration::from_millis(400));
     let s = common::wait_status(&node, "affetto", &edge, |_| true).expect("status");
-    assert_eq!((s.faults, s.state.as_str()), (0, "idle"), "{s:?}");
+    assert_eq!(
+        (s.faults, s.state),
+        (0, skillmem_shared::msg::EdgeState::Idle),
+        "{s:?}"
+    );
     let sim = affetto_sim(robot_port, sensor_port);
 
     // Tracking, PIDF alone, the same task both ways; the first rollout of
@@ -148,8 +152,10 @@ fn the_udp_path_tracks_like_the_simulation_and_goes_safe_when_the_robot_falls_si
         took < Duration::from_millis(200 + 100),
         "failed after {took:?}"
     );
-    let s =
-        common::wait_status(&node, "affetto", &edge, |s| s.state == "safe").expect("safe state");
+    let s = common::wait_status(&node, "affetto", &edge, |s| {
+        s.state == skillmem_shared::msg::EdgeState::Safe
+    })
+    .expect("safe state");
     assert_eq!(s.faults, 1);
     assert!(
         s.last_fault

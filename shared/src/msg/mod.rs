@@ -12,4 +12,4 @@ pub mod status;
 pub use edge_to_learner::{LoopTiming, RolloutOutcome, RolloutReport};
 pub use id::{IdError, NodeId};
 pub use learner_to_edge::{ExecRequest, PredictRequest, RolloutCommand, RolloutId};
-pub use status::{EdgeStatus, LearnerStatus};
+pub use status::{EdgeState, EdgeStatus, LearnerStatus};

@@ -6,6 +6,19 @@ use serde::{Deserialize, Serialize};
 
 use super::LoopTiming;
 
+/// What an edge is doing.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EdgeState {
+    /// No rollout running or queued.
+    #[default]
+    Idle,
+    /// A rollout running or queued.
+    Busy,
+    /// After a plant fault: the plant holds its safe state until the next rollout.
+    Safe,
+}
+
 /// What an edge reports about itself.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EdgeStatus {
@@ -25,8 +38,8 @@ pub struct EdgeStatus {
     pub model_session: u64,
     /// Rollouts executed.
     pub rollouts: u64,
-    /// `idle`, `busy`, or `safe` (after a plant fault, until the next rollout).
-    pub state: String,
+    /// What the edge is doing (`"idle"`, `"busy"` or `"safe"` in the JSON).
+    pub state: EdgeState,
     /// Pacing (`realtime` or `max`) and the scheduling obtained.
     pub scheduling: String,
     /// Loop timing.
@@ -81,4 +94,26 @@ pub struct LearnerStatus {
     /// earlier session, or invented).
     #[serde(default)]
     pub rejected: BTreeMap<String, u64>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The state is a lowercase string in the JSON any client reads.
+    #[test]
+    fn the_state_reads_as_a_word_in_json() {
+        for (state, word) in [
+            (EdgeState::Idle, "\"idle\""),
+            (EdgeState::Busy, "\"busy\""),
+            (EdgeState::Safe, "\"safe\""),
+        ] {
+            assert_eq!(serde_json::to_string(&state).expect("json"), word);
+            assert_eq!(
+                serde_json::from_str::<EdgeState>(word).expect("back"),
+                state
+            );
+        }
+        assert!(serde_json::from_str::<EdgeState>("\"asleep\"").is_err());
+    }
 }
