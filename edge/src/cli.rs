@@ -108,6 +108,12 @@ impl RunArgs {
             if self.skill.is_none() && cfg.skill.as_str() == cfg.plant.kind().default_skill() {
                 cfg.skill = NodeId::new(kind.default_skill())?;
             }
+            if self.config.is_some() {
+                tracing::warn!(
+                    "--plant {kind} replaces the file's [plant] (kind = \"{}\") with {kind}'s defaults",
+                    cfg.plant.kind()
+                );
+            }
             cfg.plant = PlantConfig::of(kind);
         }
         if let Some(skill) = self.skill {

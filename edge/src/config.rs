@@ -110,7 +110,7 @@ fn plant_config(table: Option<toml::Table>, path: &str) -> Result<PlantConfig, C
             return Err(field_error(
                 path,
                 "plant.kind",
-                "missing (arm2, affetto or affetto-udp)",
+                format!("missing ({})", PlantKind::names()),
             ))
         }
         Some(toml::Value::String(name)) => name
@@ -292,6 +292,12 @@ mod tests {
         )
         .expect_err("rate");
         assert!(e.to_string().contains("plant.arm.control_hz"), "{e}");
+        let e = EdgeConfig::from_toml(
+            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto-udp\"\n[plant.udp]\nsensor_timeout_ms = 0\n[zenoh]\n",
+            "x.toml",
+        )
+        .expect_err("no time-out");
+        assert!(e.to_string().contains("plant.udp.sensor_timeout_ms"), "{e}");
         // A setting of another plant is refused, not ignored.
         let e = EdgeConfig::from_toml(
             "[edge]\nid = \"e\"\n[plant]\nkind = \"arm2\"\ncontrol_hz = 30\n[zenoh]\n",

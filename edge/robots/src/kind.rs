@@ -101,7 +101,7 @@ impl PlantConfig {
         match self {
             Self::Affetto(c) => Some(c),
             Self::AffettoUdp(c) => Some(&c.arm),
-            Self::Arm2(_) => None,
+            _ => None,
         }
     }
 
@@ -110,7 +110,7 @@ impl PlantConfig {
         match self {
             Self::Affetto(c) => Some(c),
             Self::AffettoUdp(c) => Some(&mut c.arm),
-            Self::Arm2(_) => None,
+            _ => None,
         }
     }
 }
@@ -172,6 +172,16 @@ impl PlantKind {
     /// Every kind, in the order help texts list them.
     pub const ALL: [PlantKind; 3] = [PlantKind::Arm2, PlantKind::Affetto, PlantKind::AffettoUdp];
 
+    /// Every kind's name, comma-separated (for messages and help).
+    #[must_use]
+    pub fn names() -> String {
+        Self::ALL
+            .iter()
+            .map(|k| k.name())
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
     /// The name used in configurations and on command lines.
     #[must_use]
     pub fn name(self) -> &'static str {
@@ -211,11 +221,7 @@ impl fmt::Display for PlantKind {
 pub struct UnknownPlant(pub String);
 
 fn known() -> String {
-    PlantKind::ALL
-        .iter()
-        .map(|k| k.name())
-        .collect::<Vec<_>>()
-        .join(", ")
+    PlantKind::names()
 }
 
 impl FromStr for PlantKind {

@@ -2,9 +2,11 @@
 //! a random training task is drawn, its fixed test set and the unit of its MSE.
 //!
 //! The service (`serve`, `train`), the demo and the experiments look a skill
-//! up by name ([`find`]); nothing else in the learner names a robot. A skill
-//! names the plant that serves it ([`SkillDef::plant`]), which the in-process
-//! experiments use to pick the robot model.
+//! up by name ([`find`]). A skill names the plant that serves it
+//! ([`SkillDef::plant`]), which the in-process experiments use to pick the
+//! robot model; the plant names its skill back (`PlantKind::default_skill`,
+//! checked below). Robot-specific commands (the paper's figures, arm2's
+//! `--derivative`, Affetto's `--model`) name their robot themselves.
 
 pub mod affetto;
 pub mod arm2;
@@ -61,4 +63,21 @@ pub fn find(name: &str) -> Result<&'static SkillDef, UnknownSkill> {
 /// The skill a plant serves.
 pub fn for_plant(plant: PlantKind) -> Result<&'static SkillDef, UnknownSkill> {
     find(plant.default_skill())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A skill's plant serves it by default, and every plant's skill exists.
+    #[test]
+    fn skills_and_plants_name_each_other() {
+        for skill in ALL {
+            assert_eq!(skill.plant.default_skill(), skill.name, "{}", skill.name);
+            assert_eq!((skill.spec)(0).name, skill.name);
+        }
+        for plant in PlantKind::ALL {
+            assert!(for_plant(plant).is_ok(), "{plant}");
+        }
+    }
 }

@@ -117,6 +117,12 @@ impl TryFrom<&AffettoUdpConfig> for AffettoHardware {
 
     /// The robot behind UDP; an error names the field (under `arm.`).
     fn try_from(c: &AffettoUdpConfig) -> Result<Self, ConfigError> {
+        if c.udp.sensor_timeout_ms == 0 {
+            return Err(ConfigError::new(
+                "udp.sensor_timeout_ms",
+                "must be at least 1 ms (0 would fault on every tick)".into(),
+            ));
+        }
         Ok(AffettoHardware {
             model: AffettoRobot::try_from(&c.arm).map_err(|e| e.under("arm"))?,
             udp: c.udp,
