@@ -15,6 +15,7 @@
 pub mod affetto_sim;
 pub mod cli;
 pub mod config;
+pub mod core;
 pub mod follow;
 pub mod link;
 pub mod node;
