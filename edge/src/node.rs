@@ -1,13 +1,14 @@
 //! The edge process: the comms thread around the control thread.
 //!
-//! [`run`] picks the robot model by the configured plant
-//! ([`skillmem_robots::kind::PlantKind::visit`]) and
-//! runs [`run_robot`], which is generic over [`Robot`]. Everything that
+//! [`run`] builds the robot from the configured plant
+//! ([`skillmem_robots::kind::PlantConfig::visit`]) and
+//! runs [`run_robot`], which is generic over [`Robot`]: the zenoh wiring of
+//! the edge's decisions, [`crate::core::EdgeCore`]. Everything that
 //! allocates stays off the control thread. The command subscriber's callback
 //! (on zenoh's receiving thread, so that a command costs no thread hand-off)
-//! turns a [`RolloutCommand`] (τ, θ) into a fully built [`Job`]
-//! ([`JobBuilder`]: reference from the robot model, θ decoded at the control
-//! rate) and hands it to the control thread, or publishes the refusal. The
+//! has the core turn a rollout command (τ, θ) into a fully built job
+//! (reference from the robot model, θ decoded at the control rate) and hand
+//! it to the control thread, or publish the refusal. The
 //! comms thread owns the zenoh session ([`skillmem_transport::Node`]),
 //! shares the comms state with that callback under a mutex (never held
 //! across a put of status or telemetry), and publishes each finished record

@@ -170,7 +170,7 @@ pub enum PlantKind {
 
 impl PlantKind {
     /// Every kind, in the order help texts list them.
-    pub const ALL: [PlantKind; 3] = [PlantKind::Arm2, PlantKind::Affetto, PlantKind::AffettoUdp];
+    pub const ALL: [Self; 3] = [Self::Arm2, Self::Affetto, Self::AffettoUdp];
 
     /// Every kind's name, comma-separated (for messages and help).
     #[must_use]
@@ -244,7 +244,7 @@ mod tests {
         for k in PlantKind::ALL {
             assert_eq!(k.name().parse::<PlantKind>(), Ok(k));
         }
-        let e = "arm3".parse::<PlantKind>().expect_err("unknown");
+        let e = "no-such-plant".parse::<PlantKind>().expect_err("unknown");
         assert!(e.to_string().contains("arm2"), "{e}");
     }
 }

@@ -317,7 +317,7 @@ mod tests {
         assert!(e.contains("skill[1].name") && e.contains("twice"), "{e}");
         let e = err(&two.replace("m/b", "m/a"));
         assert!(e.contains("skill[1].memory_dir"), "{e}");
-        let e = err(&two.replace("\"affetto\"", "\"arm3\""));
+        let e = err(&two.replace("\"affetto\"", "\"no-such-skill\""));
         assert!(e.contains("skill[1].name"), "{e}");
         let e = err(&two.replace("id = \"l\"\n", "id = \"l\"\nskill = \"arm2\"\n"));
         assert!(e.contains("learner.skill"), "{e}");
