@@ -99,8 +99,16 @@ fn monitor(port: u16) -> Node {
 /// `edge-1`'s status once `ready` holds of it (bounded).
 fn edge_at(monitor: &Node, what: &str, ready: &dyn Fn(&EdgeStatus) -> bool) -> EdgeStatus {
     let edge = NodeId::new("edge-1").expect("valid");
-    common::wait_status(monitor, "arm2", &edge, ready)
-        .unwrap_or_else(|| panic!("the edge did not report {what}"))
+    common::wait_status(monitor, "arm2", &edge, ready).unwrap_or_else(|| {
+        // What it reports instead, to tell a lost version from a refused one.
+        let key = keys::status(&NodeId::new("arm2").expect("valid"), &edge);
+        let now = monitor
+            .query_raw(&key, Duration::from_secs(2))
+            .ok()
+            .and_then(|r| r.into_iter().next())
+            .map(|j| String::from_utf8_lossy(&j).into_owned());
+        panic!("the edge did not report {what}; its status: {now:?}")
+    })
 }
 
 #[test]

@@ -254,6 +254,11 @@ fn train_skill(
         "{tag}session done: model version {}",
         service.latest().version
     );
+    // Before this learner can leave: its edges hold its last version.
+    let behind = service.settle(Duration::from_secs(2));
+    if !behind.is_empty() {
+        eprintln!("{tag}edges not at the last version within 2 s: {behind:?}");
+    }
     if let Some(r) = recorder {
         r.finish_and_report()?;
     }

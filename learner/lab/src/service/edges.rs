@@ -199,6 +199,12 @@ impl EdgeLink {
         }))
     }
 
+    /// The skill it serves.
+    #[must_use]
+    pub fn skill(&self) -> &NodeId {
+        &self.skill
+    }
+
     /// The zenoh node.
     #[must_use]
     pub fn node(&self) -> &Arc<Node> {

@@ -13,7 +13,7 @@ use std::time::Duration;
 
 use skillmem_shared::keys;
 use skillmem_shared::model::ElmModel;
-use skillmem_shared::msg::{LearnerStatus, NodeId};
+use skillmem_shared::msg::{EdgeStatus, LearnerStatus, NodeId};
 use skillmem_shared::wire;
 use skillmem_transport::{Handle, Node, Publisher, Qos};
 
@@ -173,6 +173,40 @@ impl LearnerService {
         if let Err(e) = self.models.put(&model) {
             tracing::warn!("cannot publish model version {}: {e}", model.version);
         }
+    }
+
+    /// Waits, at most `within`, until every live edge's status shows this
+    /// learner's latest version; the edges still behind then. A learner
+    /// that is about to leave calls it: an edge weighs a model only while
+    /// its learner's liveliness token is there, and a token's going can
+    /// reach an edge before the last version put just before it (measured:
+    /// `learner_restart`'s edge left at version 7 of 8, `learner_not_alive`
+    /// counted once, about 1 run in 10 on a loaded machine).
+    pub fn settle(&self, within: Duration) -> Vec<NodeId> {
+        let version = self.latest().version;
+        let deadline = std::time::Instant::now() + within;
+        let mut behind = self.link.live();
+        while !behind.is_empty() {
+            behind.retain(|edge| {
+                let key = keys::status(self.link.skill(), edge);
+                let at = self
+                    .link
+                    .node()
+                    .query_raw(&key, Duration::from_millis(200))
+                    .ok()
+                    .into_iter()
+                    .flatten()
+                    .filter_map(|j| wire::from_json::<EdgeStatus>(&j).ok())
+                    .map(|s| s.model_version)
+                    .max();
+                at.is_none_or(|v| v < version)
+            });
+            if behind.is_empty() || std::time::Instant::now() >= deadline {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        behind
     }
 
     /// Publishes the current version again if edges joined since the last
