@@ -73,6 +73,26 @@ impl ServiceArgs {
         }
         z
     }
+
+    /// `serve`: the service until Ctrl-C.
+    pub fn run(self) -> anyhow::Result<()> {
+        let shutdown = shutdown_flag()?;
+        let settings = service_settings(&self)?;
+        let node = open_node(&settings)?;
+        let services = settings
+            .skills
+            .iter()
+            .map(|served| start_service(&node, &settings.id, served, serve_spec(served)?))
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        let names: Vec<&str> = settings.skills.iter().map(|s| s.skill.name).collect();
+        eprintln!(
+            "learner {} serving skill {}; Ctrl-C stops",
+            settings.id,
+            names.join(", ")
+        );
+        serve_until(&services, &shutdown);
+        Ok(())
+    }
 }
 
 /// The learner's zenoh endpoints without a file: listen on 7447, connect nowhere.
@@ -106,28 +126,6 @@ pub struct TrainArgs {
     /// DIR/<skill>-train.mcap (JSON messages with schemas).
     #[arg(long, value_name = "DIR")]
     record: Option<PathBuf>,
-}
-
-impl ServiceArgs {
-    /// `serve`: the service until Ctrl-C.
-    pub fn run(self) -> anyhow::Result<()> {
-        let shutdown = shutdown_flag()?;
-        let settings = service_settings(&self)?;
-        let node = open_node(&settings)?;
-        let services = settings
-            .skills
-            .iter()
-            .map(|served| start_service(&node, &settings.id, served, serve_spec(served)?))
-            .collect::<anyhow::Result<Vec<_>>>()?;
-        let names: Vec<&str> = settings.skills.iter().map(|s| s.skill.name).collect();
-        eprintln!(
-            "learner {} serving skill {}; Ctrl-C stops",
-            settings.id,
-            names.join(", ")
-        );
-        serve_until(&services, &shutdown);
-        Ok(())
-    }
 }
 
 impl TrainArgs {
