@@ -6,6 +6,8 @@
 //! every 1 ms (absolute deadlines, sleeping): take every waiting datagram
 //!     (a command packet → the 12 valve codes; anything else counted and
 //!     skipped), run the physics up to the wall clock (1 ms steps)
+//! watchdog: no command packet for --watchdog-ms → every valve vented
+//!     (code 0) until the next command packet
 //! every 10 ms: send the sensor packet (q, p_a, p_b per joint, raw: the
 //!     controller filters, as affctrllib does) to the controller
 //! every --redraw-s seconds: draw a new transport delay (the robot does not
@@ -13,7 +15,10 @@
 //! ```
 //!
 //! The arm starts at its rest pose with vented chambers and falls until a
-//! controller commands it, as the robot would. It stops on SIGINT/SIGTERM
+//! controller commands it, as the robot would. The watchdog is the robot
+//! side's own guard, which a real valve board needs too: the controller's
+//! safe state (vent on a sensor time-out) travels the same link that failed,
+//! and without it a robot holds its last valve codes through an outage. It stops on SIGINT/SIGTERM
 //! and prints its counters as one JSON line.
 
 use std::net::{IpAddr, Ipv4Addr, SocketAddr, UdpSocket};
@@ -51,6 +56,10 @@ pub struct SimArgs {
     /// The pneumatics model: flow (as hard as the robot) or smooth.
     #[arg(long, default_value_t = AffettoModel::default())]
     pub model: AffettoModel,
+    /// Command silence after which the robot vents every valve by itself,
+    /// ms (the controller commands at 30 Hz, every 33 ms); 0: never.
+    #[arg(long, default_value_t = 200)]
+    pub watchdog_ms: u64,
 }
 
 /// What the simulated robot saw and did.
@@ -62,6 +71,9 @@ pub struct SimCounters {
     pub malformed: u64,
     /// Sensor packets sent.
     pub sensor_packets: u64,
+    /// Times the watchdog vented the valves (a command silence of
+    /// `--watchdog-ms`).
+    pub watchdog_vents: u64,
     /// Seconds simulated.
     pub seconds: f64,
 }
@@ -87,6 +99,9 @@ pub fn serve(args: &SimArgs, shutdown: &AtomicBool) -> anyhow::Result<SimCounter
     let start = Instant::now();
     let mut steps: u64 = 0;
     let (mut buf, mut out) = ([0u8; 1024], [0u8; MAX_SENSOR_BYTES]);
+    let watchdog = (args.watchdog_ms > 0).then(|| Duration::from_millis(args.watchdog_ms));
+    // The last command packet, and whether the watchdog has vented since.
+    let (mut last_command, mut vented) = (Instant::now(), true);
     while !shutdown.load(Ordering::Relaxed) {
         let _ = pacer.wait();
         while let Ok((n, _)) = socket.recv_from(&mut buf) {
@@ -94,9 +109,19 @@ pub fn serve(args: &SimArgs, shutdown: &AtomicBool) -> anyhow::Result<SimCounter
                 Ok(codes) => {
                     sim.set_codes(&codes);
                     counters.commands += 1;
+                    (last_command, vented) = (Instant::now(), false);
                 }
                 Err(_) => counters.malformed += 1,
             }
+        }
+        if !vented && watchdog.is_some_and(|w| last_command.elapsed() >= w) {
+            sim.set_codes(&[0; wire::COMMAND_VALUES]);
+            counters.watchdog_vents += 1;
+            vented = true;
+            eprintln!(
+                "affetto-sim: no command for {} ms: every valve vented",
+                args.watchdog_ms
+            );
         }
         let due = (start.elapsed().as_secs_f64() / h) as u64;
         while steps < due {

@@ -77,6 +77,10 @@ pub struct RunArgs {
     /// affetto-udp: sensor silence that sends the valves to the safe state, ms [default: 200].
     #[arg(long)]
     pub sensor_timeout_ms: Option<u32>,
+    /// affetto-udp: the only address sensor packets are taken from; port 0:
+    /// any port of that host [default: the robot's address].
+    #[arg(long)]
+    pub sensor_from: Option<std::net::SocketAddr>,
     /// zenoh endpoint to listen on (repeatable) [default: tcp/127.0.0.1:7451].
     #[arg(long)]
     pub listen: Vec<String>,
@@ -132,8 +136,10 @@ impl RunArgs {
                 None => anyhow::bail!("--affetto-model is Affetto's; this edge's plant is {kind}"),
             }
         }
-        let udp_flags =
-            self.robot.is_some() || self.robot_listen.is_some() || self.sensor_timeout_ms.is_some();
+        let udp_flags = self.robot.is_some()
+            || self.robot_listen.is_some()
+            || self.sensor_timeout_ms.is_some()
+            || self.sensor_from.is_some();
         match &mut cfg.plant {
             PlantConfig::AffettoUdp(c) => {
                 let udp = &mut c.udp;
@@ -146,9 +152,12 @@ impl RunArgs {
                 if let Some(ms) = self.sensor_timeout_ms {
                     udp.sensor_timeout_ms = ms;
                 }
+                if let Some(a) = self.sensor_from {
+                    udp.sensor_from = Some(a);
+                }
             }
             _ if udp_flags => anyhow::bail!(
-                "--robot, --robot-listen and --sensor-timeout-ms are affetto-udp's; this edge's plant is {kind}"
+                "--robot, --robot-listen, --sensor-timeout-ms and --sensor-from are affetto-udp's; this edge's plant is {kind}"
             ),
             _ => {}
         }

@@ -56,7 +56,36 @@ pub(crate) struct StatusUpdate {
     pub(crate) records_dropped: u64,
     pub(crate) rejected: BTreeMap<String, u64>,
     pub(crate) last_fault: Option<String>,
-    pub(crate) sensor_packets: Option<u64>,
+    /// The plant driver's link counters, if it keeps some.
+    pub(crate) link: Option<LinkCounts>,
+}
+
+/// A network plant's link counters, as the status reports them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct LinkCounts {
+    pub(crate) sensor_packets: u64,
+    pub(crate) wrong_source: u64,
+    pub(crate) repeated: u64,
+    pub(crate) gaps: u64,
+}
+
+impl LinkCounts {
+    fn of(c: &PlantCounters) -> Self {
+        let get = |a: &std::sync::atomic::AtomicU64| a.load(Ordering::Relaxed);
+        Self {
+            sensor_packets: get(&c.packets),
+            wrong_source: get(&c.wrong_source),
+            repeated: get(&c.repeated),
+            gaps: get(&c.gaps),
+        }
+    }
+
+    pub(crate) fn write_to(self, s: &mut EdgeStatus) {
+        s.sensor_packets = self.sensor_packets;
+        s.packets_wrong_source = self.wrong_source;
+        s.repeated_packets = self.repeated;
+        s.sensor_gaps = self.gaps;
+    }
 }
 
 /// Records an edge holds while nobody subscribes to them (≈ 13 kB each for
@@ -130,6 +159,8 @@ pub(crate) struct Headline {
     safe: bool,
     faults: u64,
     malformed: u64,
+    plant_ready: bool,
+    wrong_source: u64,
 }
 
 impl Headline {
@@ -139,6 +170,8 @@ impl Headline {
         s.rollouts = self.rollouts;
         s.faults = self.faults;
         s.malformed_packets = self.malformed;
+        s.plant_ready = self.plant_ready;
+        s.packets_wrong_source = self.wrong_source;
         s.state = match (self.safe, self.busy) {
             (true, false) => EdgeState::Safe,
             (_, true) => EdgeState::Busy,
@@ -249,10 +282,7 @@ impl<R: Robot> EdgeCore<R> {
                 .collect(),
             last_fault: self.last_fault.clone(),
             model_learner: self.model.as_ref().map(|m| m.learner.clone()),
-            sensor_packets: self
-                .plant_counters
-                .as_ref()
-                .map(|p| p.packets.load(Ordering::Relaxed)),
+            link: self.plant_counters.as_deref().map(LinkCounts::of),
         }
     }
 
@@ -282,6 +312,11 @@ impl<R: Robot> EdgeCore<R> {
                 .plant_counters
                 .as_ref()
                 .map_or(0, |c| c.malformed.load(Ordering::Relaxed)),
+            plant_ready: self.plant_counters.as_ref().is_none_or(|c| c.ready()),
+            wrong_source: self
+                .plant_counters
+                .as_ref()
+                .map_or(0, |c| c.wrong_source.load(Ordering::Relaxed)),
         }
     }
 
@@ -408,7 +443,7 @@ impl<R: Robot> EdgeCore<R> {
                 Some(f) => {
                     tracing::warn!(edge = %self.id, "rollout failed, plant in its safe state: {f}");
                     self.last_fault = Some(f.to_string());
-                    RolloutOutcome::Failed(format!(
+                    RolloutOutcome::Faulted(format!(
                         "plant fault: {f}; the plant is in its safe state"
                     ))
                 }

@@ -123,12 +123,16 @@ pub fn run_robot<R: Robot>(
         model_session: 0,
         rollouts: 0,
         state: EdgeState::Idle,
+        plant_ready: true,
         scheduling: format!("{pacing:?}: {scheduling}").to_lowercase(),
         timing: Default::default(),
         faults: 0,
         last_fault: None,
         malformed_packets: 0,
         sensor_packets: 0,
+        packets_wrong_source: 0,
+        repeated_packets: 0,
+        sensor_gaps: 0,
         rejected: BTreeMap::new(),
         records_held: 0,
         records_dropped: 0,
@@ -272,8 +276,8 @@ pub fn run_robot<R: Robot>(
                 s.records_dropped = u.records_dropped;
                 s.last_fault = u.last_fault;
                 s.model_learner = u.model_learner;
-                if let Some(p) = u.sensor_packets {
-                    s.sensor_packets = p;
+                if let Some(link) = u.link {
+                    link.write_to(&mut s);
                 }
                 // Pushed on change, not for timing alone (that is telemetry).
                 changed.then(|| wire::to_json(&*s).ok()).flatten()

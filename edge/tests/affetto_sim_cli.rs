@@ -1,6 +1,7 @@
 //! `skillmem-edge affetto-sim` against an independent UDP client (plain
 //! `std::net`, none of skillmem's protocol code): command packets in,
-//! 18-value sensor packets out at 100 Hz, garbage counted and ignored.
+//! 18-value sensor packets out at 100 Hz, garbage counted and ignored, and
+//! the valves vented by the robot's own watchdog when the commands stop.
 
 use std::net::UdpSocket;
 use std::process::{Command, Stdio};
@@ -38,7 +39,9 @@ fn a_plain_udp_client_gets_sensor_packets_at_100_hz_and_garbage_is_counted() {
     }
     let command = ["150"; 12].join(" ");
     let (start, mut packets, mut commands) = (Instant::now(), 0, 0);
-    while start.elapsed() < Duration::from_secs(2) {
+    // Mean chamber pressure: the highest while commanded, the last.
+    let (mut peak_kpa, mut last_kpa) = (0.0f64, 0.0);
+    while start.elapsed() < Duration::from_secs(3) {
         if commands < 60 {
             client.send_to(command.as_bytes(), robot).expect("send");
             commands += 1;
@@ -56,11 +59,20 @@ fn a_plain_udp_client_gets_sensor_packets_at_100_hz_and_garbage_is_counted() {
                     assert!((-20.0..=620.0).contains(&p), "{text}");
                 }
             }
+            last_kpa = (0..6)
+                .map(|j| values[3 * j + 1] + values[3 * j + 2])
+                .sum::<f64>()
+                / 12.0;
+            peak_kpa = peak_kpa.max(last_kpa);
             packets += 1;
         }
     }
     let rate = packets as f64 / start.elapsed().as_secs_f64();
     assert!((85.0..=115.0).contains(&rate), "{rate} packets/s");
+    // Commanded to code 150 (≈ 350 kPa), then silent for over 2 s: the
+    // watchdog (200 ms by default) vented every chamber.
+    assert!(peak_kpa > 200.0, "peak {peak_kpa} kPa");
+    assert!(last_kpa < 30.0, "{last_kpa} kPa after the commands stopped");
     // SIGTERM: it stops and prints its counters.
     let pid = child.id().to_string();
     let status = Command::new("kill")
@@ -71,5 +83,6 @@ fn a_plain_udp_client_gets_sensor_packets_at_100_hz_and_garbage_is_counted() {
     let out = child.wait_with_output().expect("exits");
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("counters as JSON");
     assert_eq!(json["malformed"], 4, "{json}");
+    assert_eq!(json["watchdog_vents"], 1, "{json}");
     assert!(json["commands"].as_u64().is_some_and(|c| c >= 55), "{json}");
 }

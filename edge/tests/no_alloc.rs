@@ -136,6 +136,7 @@ fn the_affetto_udp_driver_allocates_nothing_per_tick() {
             robot: "127.0.0.1:17590".parse().expect("addr"),
             listen: "127.0.0.1:17591".parse().expect("addr"),
             sensor_timeout_ms: 60_000,
+            sensor_from: None,
             filter: true,
             filter_pressures: true,
         },

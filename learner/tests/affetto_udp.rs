@@ -5,7 +5,8 @@
 //!
 //! * tracking on the UDP path agrees with the in-process simulation (same
 //!   task, same plant seed) within 10 % MSE;
-//! * garbage sent to the edge's sensor port is counted and ignored;
+//! * datagrams from another address than the robot's, garbage or
+//!   well-formed, are refused and counted;
 //! * an edge that starts before its robot waits with vented valves, no fault;
 //! * a silent robot sends the edge to its safe state within its time-out,
 //!   and the rollout fails saying so.
@@ -125,15 +126,22 @@ fn the_udp_path_tracks_like_the_simulation_and_goes_safe_when_the_robot_falls_si
         "UDP {udp} vs in process {sim_mse} %²"
     );
 
-    // Garbage on the edge's sensor port: counted, ignored.
+    // Datagrams on the edge's sensor port from another host: refused
+    // unread, counted, whatever they hold.
     let garbage = UdpSocket::bind("127.0.0.1:0").expect("socket");
-    for g in [&b"hello"[..], b"1 2 3", &[0xff; 40]] {
+    let well_formed = "50 0 0 50 0 0 50 0 0 50 0 0 50 0 0 50 0 0";
+    for g in [&b"hello"[..], b"1 2 3", &[0xff; 40], well_formed.as_bytes()] {
         garbage
             .send_to(g, ("127.0.0.1", sensor_port))
             .expect("send");
     }
-    let s = common::wait_status(&node, "affetto", &edge, |s| s.malformed_packets >= 3)
-        .expect("malformed counted");
+    let s = common::wait_status(&node, "affetto", &edge, |s| s.packets_wrong_source >= 4)
+        .expect("foreign datagrams counted");
+    assert_eq!(
+        (s.packets_wrong_source, s.malformed_packets),
+        (4, 0),
+        "{s:?}"
+    );
     assert!(s.sensor_packets > 100, "{s:?}");
     assert_eq!(s.faults, 0);
 

@@ -24,7 +24,7 @@ use crate::msg::{ExecRequest, LoopTiming, PredictRequest, RolloutCommand, Rollou
 /// pressures; 4: models carry their learner and its session; 5: task axes
 /// carry their scale, linear or log; 6: or log-reciprocal, two inputs; 7:
 /// models carry the memory's lead).
-pub const WIRE_VERSION: u8 = 7;
+pub const WIRE_VERSION: u8 = 8;
 const MAGIC: [u8; 2] = *b"SK";
 const HEADER: usize = 4;
 

@@ -16,6 +16,7 @@ use std::time::Duration;
 use anyhow::Context;
 use skillmem_lab::config::{LearnerConfig, SessionConfig};
 use skillmem_lab::service::learner::LearnerService;
+use skillmem_lab::service::retry::RetryPolicy;
 use skillmem_lab::service::session::train_session;
 use skillmem_lab::skill::SkillSpec;
 use skillmem_lab::skills::{self, SkillDef};
@@ -122,6 +123,19 @@ pub struct TrainArgs {
     /// Keep serving after the session (until Ctrl-C).
     #[arg(long)]
     keep_serving: bool,
+    /// Attempts of a rollout whose plant faulted (the edge went to its safe
+    /// state, e.g. its robot fell silent), the first included, each after
+    /// the edge says its plant is ready again; then the task goes back to
+    /// the end of the queue.
+    #[arg(long, default_value_t = RetryPolicy::default().tries)]
+    rollout_tries: u32,
+    /// Times a task whose rollouts kept faulting is queued again before it
+    /// is set aside (the session goes on without it, and exits 1 at its end).
+    #[arg(long, default_value_t = RetryPolicy::default().requeues)]
+    requeues: u32,
+    /// Longest wait for a faulted edge's plant to be ready again, s.
+    #[arg(long, default_value_t = RetryPolicy::default().ready_wait_s)]
+    ready_wait_s: f64,
     /// Record every rollout (per edge) and task of the session into
     /// DIR/<skill>-train.mcap (JSON messages with schemas).
     #[arg(long, value_name = "DIR")]
@@ -139,7 +153,20 @@ impl TrainArgs {
             wait_s,
             keep_serving,
             record,
+            rollout_tries,
+            requeues,
+            ready_wait_s,
         } = self;
+        anyhow::ensure!(rollout_tries >= 1, "--rollout-tries must be at least 1");
+        anyhow::ensure!(
+            ready_wait_s.is_finite() && ready_wait_s >= 0.0,
+            "--ready-wait-s must be a finite number of seconds ≥ 0"
+        );
+        let retry = RetryPolicy {
+            tries: rollout_tries,
+            ready_wait_s,
+            requeues,
+        };
         let shutdown = shutdown_flag()?;
         let settings = service_settings(&args)?;
         let node = open_node(&settings)?;
@@ -155,12 +182,13 @@ impl TrainArgs {
                 wait_s: wait_s.unwrap_or(s.wait_s),
             };
             anyhow::ensure!(session.min_edges >= 1, "--min-edges must be at least 1");
-            let service = start_service(
+            let mut service = start_service(
                 &node,
                 &settings.id,
                 served,
                 (served.skill.spec)(session.seed),
             )?;
+            service.set_retry(retry);
             runs.push((served.skill, session, service));
         }
         let tagged = runs.len() > 1;
@@ -235,7 +263,7 @@ fn train_skill(
         );
     }
     eprintln!("{tag}training {} tasks on {} edges", left.len(), live.len());
-    let _result = train_session(
+    let result = train_session(
         service,
         seed,
         tasks,
@@ -249,8 +277,11 @@ fn train_skill(
         recorder.as_ref(),
     )?;
     eprintln!(
-        "{tag}session done: model version {}",
-        service.latest().version
+        "{tag}session done: model version {}; {} rollouts retried after a plant fault, {} tasks re-queued, {} set aside",
+        service.latest().version,
+        result.retries,
+        result.requeues,
+        result.set_aside.len()
     );
     // Before this learner can leave: its edges hold its last version.
     let behind = service.settle(Duration::from_secs(2));
@@ -260,6 +291,18 @@ fn train_skill(
     if let Some(r) = recorder {
         r.finish_and_report()?;
     }
+    anyhow::ensure!(
+        result.set_aside.is_empty(),
+        "{tag}{} of {} tasks not learnt, their rollouts faulting after every retry: {}",
+        result.set_aside.len(),
+        left.len(),
+        result
+            .set_aside
+            .iter()
+            .map(|(t, why)| format!("{:?} ({why})", t.0))
+            .collect::<Vec<_>>()
+            .join("; ")
+    );
     Ok(())
 }
 

@@ -36,8 +36,15 @@ pub struct LoopTiming {
 pub enum RolloutOutcome {
     /// It ran; the record.
     Done(RolloutRecord),
-    /// It could not run, and why (bad τ or θ, busy edge, …).
+    /// It could not run, and why (bad τ or θ, busy edge, …): the same
+    /// command would fail again.
     Failed(String),
+    /// It started and the plant failed during it (e.g. the robot's sensor
+    /// packets stopped); the plant went to its safe state. Transient: the
+    /// same command may run once the plant is back ([`EdgeStatus::plant_ready`]).
+    ///
+    /// [`EdgeStatus::plant_ready`]: super::EdgeStatus::plant_ready
+    Faulted(String),
 }
 
 /// The answer to a rollout command (or to an exec request).

@@ -40,6 +40,12 @@ pub struct EdgeStatus {
     pub rollouts: u64,
     /// What the edge is doing (`"idle"`, `"busy"` or `"safe"` in the JSON).
     pub state: EdgeState,
+    /// The plant can run a rollout now: a simulated plant always; a
+    /// network plant once its robot's sensor packets arrive again after a
+    /// time-out (false before the first packet). A learner retries a
+    /// faulted rollout when it reads true.
+    #[serde(default = "ready")]
+    pub plant_ready: bool,
     /// Pacing (`realtime` or `max`) and the scheduling obtained.
     pub scheduling: String,
     /// Loop timing.
@@ -56,6 +62,18 @@ pub struct EdgeStatus {
     /// Sensor packets received (network plants).
     #[serde(default)]
     pub sensor_packets: u64,
+    /// Datagrams refused because they came from another address than the
+    /// robot's (network plants): a host that is not the robot talking.
+    #[serde(default)]
+    pub packets_wrong_source: u64,
+    /// Sensor packets byte for byte equal to the one before (network
+    /// plants): the network's duplicates, or a robot whose readings held.
+    #[serde(default)]
+    pub repeated_packets: u64,
+    /// Control ticks without a fresh sensor packet (network plants): loss,
+    /// or a late packet; the controller reused the last reading.
+    #[serde(default)]
+    pub sensor_gaps: u64,
     /// Messages refused, by reason: `undecodable`, `skill`, `shape`,
     /// `not_finite`, `magnitude`, `weights` (a model's input layer is not
     /// its seed's), `learner_not_alive`, `session`, `stale` (models),
@@ -69,6 +87,10 @@ pub struct EdgeStatus {
     /// Records dropped because more were held than the edge keeps.
     #[serde(default)]
     pub records_dropped: u64,
+}
+
+fn ready() -> bool {
+    true
 }
 
 /// What a learner reports about itself.

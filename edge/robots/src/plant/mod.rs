@@ -109,4 +109,22 @@ pub struct PlantCounters {
     pub malformed: std::sync::atomic::AtomicU64,
     /// Sensor time-outs (each sends the plant to its safe state).
     pub timeouts: std::sync::atomic::AtomicU64,
+    /// Datagrams from another address than the robot's (refused unread).
+    pub wrong_source: std::sync::atomic::AtomicU64,
+    /// Sensor packets identical to the one before (a duplicate on the
+    /// network; skipped, so that the filter does not take it twice).
+    pub repeated: std::sync::atomic::AtomicU64,
+    /// Control ticks that found no fresh sensor packet (after the first).
+    pub gaps: std::sync::atomic::AtomicU64,
+    /// Set at a sensor time-out, cleared by the next sensor packet.
+    pub link_down: std::sync::atomic::AtomicBool,
+}
+
+impl PlantCounters {
+    /// The plant can run a rollout: a packet came, and none is overdue.
+    #[must_use]
+    pub fn ready(&self) -> bool {
+        use std::sync::atomic::Ordering::Relaxed;
+        self.packets.load(Relaxed) > 0 && !self.link_down.load(Relaxed)
+    }
 }

@@ -15,9 +15,11 @@ use std::time::{Duration, Instant};
 
 use skillmem_shared::dmp::{DmpConfig, Theta};
 use skillmem_shared::keys;
+use skillmem_shared::msg::EdgeStatus;
 use skillmem_shared::msg::{NodeId, RolloutCommand, RolloutId, RolloutOutcome, RolloutReport};
 use skillmem_shared::rollout::RolloutRecord;
 use skillmem_shared::task::Task;
+use skillmem_shared::wire;
 use skillmem_transport::{Handle, Node, Publisher, Qos, TransportError};
 use thiserror::Error;
 
@@ -47,6 +49,15 @@ pub enum RemoteError {
         /// Its reason.
         reason: String,
     },
+    /// The rollout started and the edge's plant failed during it (its
+    /// safe state): the same rollout may run once the plant is back.
+    #[error("edge {edge}'s plant faulted during the rollout: {reason}")]
+    Faulted {
+        /// Edge.
+        edge: NodeId,
+        /// Its reason.
+        reason: String,
+    },
     /// No subscriber for the edge's commands.
     #[error("edge {0} is not listening for commands")]
     NotListening(NodeId),
@@ -71,6 +82,20 @@ impl RemoteError {
                 err.downcast_ref::<Self>(),
                 Some(Self::EdgeLost(_) | Self::Timeout { .. } | Self::NotListening(_))
             ) {
+                return true;
+            }
+            cur = err.source();
+        }
+        false
+    }
+
+    /// True if `e` (a runner's error) is a [`RemoteError::Faulted`]: a
+    /// rollout worth trying again on the same edge.
+    #[must_use]
+    pub fn is_plant_fault(e: &(dyn std::error::Error + 'static)) -> bool {
+        let mut cur: Option<&(dyn std::error::Error + 'static)> = Some(e);
+        while let Some(err) = cur {
+            if matches!(err.downcast_ref::<Self>(), Some(Self::Faulted { .. })) {
                 return true;
             }
             cur = err.source();
@@ -245,6 +270,19 @@ impl EdgeLink {
         lock(&self.shared.rollouts).clone()
     }
 
+    /// `edge`'s status, asked for on its queryable (`None`: no answer
+    /// within `timeout`, or none that parses).
+    #[must_use]
+    pub fn edge_status(&self, edge: &NodeId, timeout: Duration) -> Option<EdgeStatus> {
+        let key = keys::status(&self.skill, edge);
+        self.node
+            .query_raw(&key, timeout)
+            .ok()?
+            .into_iter()
+            .filter_map(|j| wire::from_json::<EdgeStatus>(&j).ok())
+            .max_by_key(|s| s.model_version)
+    }
+
     /// Waits until at least `n` edges are alive, at most `timeout`.
     pub fn wait_for_edges(&self, n: usize, timeout: Duration) -> Vec<NodeId> {
         let live = self.wait_live(timeout, |live| live.len() >= n);
@@ -353,6 +391,7 @@ impl EdgeLink {
         match report.outcome {
             RolloutOutcome::Done(record) => Ok(record),
             RolloutOutcome::Failed(reason) => Err(RemoteError::Refused { edge, reason }),
+            RolloutOutcome::Faulted(reason) => Err(RemoteError::Faulted { edge, reason }),
         }
     }
 

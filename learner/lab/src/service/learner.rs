@@ -13,7 +13,7 @@ use std::time::Duration;
 
 use skillmem_shared::keys;
 use skillmem_shared::model::ElmModel;
-use skillmem_shared::msg::{EdgeStatus, LearnerStatus, NodeId};
+use skillmem_shared::msg::{LearnerStatus, NodeId};
 use skillmem_shared::wire;
 use skillmem_transport::{Handle, Node, Publisher, Qos};
 
@@ -29,6 +29,8 @@ pub struct LearnerService {
     skill: Arc<Mutex<Skill>>,
     latest: Arc<Mutex<ElmModel>>,
     models: Publisher<ElmModel>,
+    /// How its sessions retry faulted rollouts.
+    retry: super::retry::RetryPolicy,
     _handles: Vec<Handle>,
 }
 
@@ -130,6 +132,7 @@ impl LearnerService {
             skill,
             latest,
             models,
+            retry: super::retry::RetryPolicy::default(),
             _handles: handles,
         })
     }
@@ -188,18 +191,9 @@ impl LearnerService {
         let mut behind = self.link.live();
         while !behind.is_empty() {
             behind.retain(|edge| {
-                let key = keys::status(self.link.skill(), edge);
-                let at = self
-                    .link
-                    .node()
-                    .query_raw(&key, Duration::from_millis(200))
-                    .ok()
-                    .into_iter()
-                    .flatten()
-                    .filter_map(|j| wire::from_json::<EdgeStatus>(&j).ok())
-                    .map(|s| s.model_version)
-                    .max();
-                at.is_none_or(|v| v < version)
+                self.link
+                    .edge_status(edge, Duration::from_millis(200))
+                    .is_none_or(|s| s.model_version < version)
             });
             if behind.is_empty() || std::time::Instant::now() >= deadline {
                 break;
@@ -207,6 +201,17 @@ impl LearnerService {
             std::thread::sleep(Duration::from_millis(20));
         }
         behind
+    }
+
+    /// How its sessions retry faulted rollouts ([`super::retry`]).
+    #[must_use]
+    pub fn retry(&self) -> super::retry::RetryPolicy {
+        self.retry
+    }
+
+    /// Sets how its sessions retry faulted rollouts.
+    pub fn set_retry(&mut self, policy: super::retry::RetryPolicy) {
+        self.retry = policy;
     }
 
     /// Publishes the current version again if edges joined since the last

@@ -10,6 +10,8 @@
 //! * [`session`] — a training session: each live edge gets its own training
 //!   task and iterates ILC with the learner; consolidations are serialised;
 //! * [`work_queue`] — a session's tasks, taken, finished or given back;
+//! * [`retry`] — a rollout that faulted on the plant runs again once the
+//!   edge's plant is ready, its task's ILC state kept;
 //! * [`spawn`] — simulated edge processes for demos, experiments and tests.
 //!
 //! # Locks
@@ -31,6 +33,7 @@
 
 pub mod edges;
 pub mod learner;
+pub mod retry;
 pub mod session;
 pub mod spawn;
 pub mod work_queue;

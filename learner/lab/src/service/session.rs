@@ -12,11 +12,17 @@
 //! after 10 s, `Timeout` after the rollout time-out: a liveliness token is
 //! all it takes to look like an edge), gives its task back to the queue
 //! ([`super::work_queue`]), for another edge; the session fails only if
-//! every edge is lost. A skill that probes its delay probes on the first
+//! every edge is lost. A rollout whose plant faulted (the edge went to its
+//! safe state, e.g. its robot's packets stopped) runs again once the edge
+//! says its plant is ready, the task's ILC state kept ([`super::retry`]);
+//! after the policy's tries the task goes back to the end of the queue, and
+//! after its re-queues it is set aside ([`SessionResult::set_aside`]) while
+//! the session goes on. A skill that probes its delay probes on the first
 //! edge that answers; those that did not are left out of the session.
 
 use skillmem_shared::sync::lock;
 use std::collections::VecDeque;
+use std::sync::atomic::Ordering;
 use std::sync::{Mutex, PoisonError};
 use std::time::Duration;
 
@@ -27,6 +33,7 @@ use skillmem_shared::task::Task;
 
 use super::edges::{EdgeLink, RemoteError, RemoteRunner};
 use super::learner::LearnerService;
+use super::retry::{chain, EdgeReady, RetryCounts, RetryPolicy, RetryingRunner};
 use super::work_queue::WorkQueue;
 use crate::optimize::optimize;
 use crate::record::Recorder;
@@ -41,18 +48,21 @@ pub struct SessionResult {
     pub reports: Vec<(NodeId, TaskReport)>,
     /// The model after each consolidation (`snapshots[n − 1]` has version n of this session).
     pub snapshots: Vec<ElmModel>,
+    /// Rollouts run again after a plant fault.
+    pub retries: u64,
+    /// Tasks given back to the queue after their rollouts kept faulting.
+    pub requeues: u64,
+    /// Tasks set aside after their re-queues, with the last fault: not learnt.
+    pub set_aside: Vec<(Task, String)>,
 }
 
-/// An error with its causes, `outer: inner: …`.
-fn chain(e: &(dyn std::error::Error + 'static)) -> String {
-    let mut out = e.to_string();
-    let mut cause = e.source();
-    while let Some(c) = cause {
-        out.push_str(": ");
-        out.push_str(&c.to_string());
-        cause = c.source();
-    }
-    out
+/// A task in the session's queue.
+#[derive(Clone, Debug)]
+struct Queued {
+    tag: Option<SessionTag>,
+    task: Task,
+    /// Times it came back after its rollouts kept faulting.
+    requeues: u32,
 }
 
 /// Joins scoped workers; the first error (or panic) wins.
@@ -130,7 +140,13 @@ fn run(
     recorder: Option<&Recorder>,
 ) -> anyhow::Result<SessionResult> {
     anyhow::ensure!(!edges.is_empty(), "no edge to train with");
-    let queue = WorkQueue::new(queue);
+    let queue = WorkQueue::new(queue.into_iter().map(|(tag, task)| Queued {
+        tag,
+        task,
+        requeues: 0,
+    }));
+    let counts = RetryCounts::default();
+    let policy = service.retry();
     // Why each edge that gave its task back did so (for the error if all did).
     let given_back = Mutex::new(Vec::<String>::new());
     let result = Mutex::new(SessionResult::default());
@@ -147,8 +163,8 @@ fn run(
         let mut probed = false;
         let mut silent = Vec::new();
         for &edge in &edges {
-            let mut runner = remote(service.link(), edge, &dmp, recorder);
-            match Skill::measure_probe(&spec, runner.as_mut()) {
+            let mut runner = retrying(service, edge, &dmp, recorder, policy, &counts);
+            match Skill::measure_probe(&spec, &mut runner) {
                 Ok(d) => {
                     tracing::info!("delay probe on {edge}: {d:?}");
                     if let Some(d) = d {
@@ -177,19 +193,23 @@ fn run(
         let workers: Vec<_> = edges
             .iter()
             .map(|&edge| {
-                let (queue, result, ilc, dmp, given_back) =
-                    (&queue, &result, &ilc, &dmp, &given_back);
+                let (queue, result, ilc, dmp, given_back, counts) =
+                    (&queue, &result, &ilc, &dmp, &given_back, &counts);
                 scope.spawn(move || -> anyhow::Result<()> {
-                    let mut runner = remote(service.link(), edge, dmp, recorder);
+                    let mut runner = retrying(service, edge, dmp, recorder, policy, counts);
                     let mut maps = MapCache::new(dmp.clone());
                     loop {
                         let Some(taken) = queue.take() else {
                             return Ok(());
                         };
-                        let (tag, task) = taken.task().clone();
+                        let Queued {
+                            tag,
+                            task,
+                            requeues,
+                        } = taken.task().clone();
                         let start = lock(service.skill()).begin_task(&task)?;
                         let outcome = match optimize(
-                            runner.as_mut(),
+                            &mut runner,
                             &task,
                             start.theta0,
                             ilc,
@@ -210,6 +230,31 @@ fn run(
                                 lock(given_back).push(format!("{edge}: {why}"));
                                 taken.give_back();
                                 return Ok(());
+                            }
+                            // Its rollouts kept faulting: the task goes to
+                            // the end of the queue (its ILC progress is
+                            // lost), or, after its re-queues, aside.
+                            Err(e) if RemoteError::is_plant_fault(&e) => {
+                                let why = chain(&e);
+                                if requeues < policy.requeues {
+                                    tracing::warn!(
+                                        "task {:?} on {edge}: {} faulted rollouts in a row ({why}): re-queued",
+                                        task.0, policy.tries
+                                    );
+                                    counts.requeues.fetch_add(1, Ordering::Relaxed);
+                                    taken.requeue(Queued {
+                                        tag,
+                                        task,
+                                        requeues: requeues + 1,
+                                    });
+                                } else {
+                                    tracing::error!(
+                                        "task {:?} set aside after {requeues} re-queues ({why})",
+                                        task.0
+                                    );
+                                    lock(result).set_aside.push((task, why));
+                                }
+                                continue;
                             }
                             Err(e) => {
                                 return Err(anyhow::Error::new(e)
@@ -244,7 +289,29 @@ fn run(
     );
     let mut r = result.into_inner().unwrap_or_else(PoisonError::into_inner);
     r.snapshots.sort_by_key(|m| m.version);
+    (r.retries, r.requeues) = counts.get();
     Ok(r)
+}
+
+/// The runner of `edge` ([`remote`]) with faulted rollouts retried.
+fn retrying<'a>(
+    service: &LearnerService,
+    edge: &NodeId,
+    dmp: &DmpConfig,
+    recorder: Option<&'a Recorder>,
+    policy: RetryPolicy,
+    counts: &'a RetryCounts,
+) -> RetryingRunner<'a> {
+    let ready = EdgeReady {
+        link: service.link().clone(),
+        edge: edge.clone(),
+    };
+    RetryingRunner::new(
+        remote(service.link(), edge, dmp, recorder),
+        Box::new(ready),
+        policy,
+        counts,
+    )
 }
 
 /// The runner of `edge`, recorded when there is a `recorder`.

@@ -1,8 +1,9 @@
 //! A session's task queue, shared by one worker per edge.
 //!
 //! A worker takes a task ([`WorkQueue::take`]) and either finishes it (drops
-//! its [`Taken`]) or gives it back ([`Taken::give_back`]: its edge was lost
-//! or never answered). A worker that finds the queue empty while other
+//! its [`Taken`]), gives it back ([`Taken::give_back`], to the front: its
+//! edge was lost or never answered) or re-queues it ([`Taken::requeue`], to
+//! the end: its rollouts kept faulting). A worker that finds the queue empty while other
 //! tasks are still in flight waits instead of ending: one of them may come
 //! back, and then it is the only edge left to learn it. (Ending at once
 //! left a task given back late — after a 10 s wait for a ghost edge's
@@ -69,11 +70,13 @@ impl<T> WorkQueue<T> {
         self.lock().queue.len()
     }
 
-    fn settle(&self, back: Option<T>) {
+    fn settle(&self, back: Option<T>, last: bool) {
         let mut s = self.lock();
         s.in_flight -= 1;
-        if let Some(task) = back {
-            s.queue.push_front(task);
+        match back {
+            Some(task) if last => s.queue.push_back(task),
+            Some(task) => s.queue.push_front(task),
+            None => {}
         }
         drop(s);
         self.changed.notify_all();
@@ -94,14 +97,21 @@ impl<T> Taken<'_, T> {
     /// Puts the task back at the front of the queue, for another worker.
     pub fn give_back(mut self) {
         let task = self.task.take();
-        self.queue.settle(task);
+        self.queue.settle(task, false);
+    }
+
+    /// Puts `task` (this one, changed) at the end of the queue: to be
+    /// tried again after the others.
+    pub fn requeue(mut self, task: T) {
+        self.task = None;
+        self.queue.settle(Some(task), true);
     }
 }
 
 impl<T> Drop for Taken<'_, T> {
     fn drop(&mut self) {
         if self.task.is_some() {
-            self.queue.settle(None);
+            self.queue.settle(None, false);
         }
     }
 }

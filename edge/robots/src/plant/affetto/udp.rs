@@ -10,9 +10,18 @@
 //!
 //! One non-blocking socket bound to the controller's address. Each tick,
 //! [`Plant::refresh`] takes the newest sensor packet that has arrived (all
-//! waiting datagrams are drained; malformed ones are counted in
-//! [`PlantCounters::malformed`] and skipped) just before the controller
-//! reads it, and [`Plant::step`] quantises the 12 valve commands (kPa →
+//! waiting datagrams are drained, in their order of arrival) just before the
+//! controller reads it. A datagram from another address than the robot's
+//! ([`UdpSettings::sensor_from`]) is refused unread
+//! ([`PlantCounters::wrong_source`]: any host on the network could otherwise
+//! steer the arm with well-formed packets); a malformed one is counted in
+//! [`PlantCounters::malformed`] and skipped; one byte for byte equal to the
+//! packet before is counted in [`PlantCounters::repeated`] and taken like
+//! any other (a network's duplicate, or a robot at rest whose readings did
+//! not change: the two cannot be told apart, and skipping the second would
+//! time out a robot that holds still). A tick that finds no fresh packet (after the first packet) is a
+//! gap ([`PlantCounters::gaps`]; the controller reuses the last reading).
+//! [`Plant::step`] quantises the 12 valve commands (kPa →
 //! 0–255) and sends one command packet to the robot. The control loop's
 //! realtime pacing gives the 30 Hz; the step itself never blocks. When the
 //! silence would pass [`UdpSettings::sensor_timeout_ms`] before the next tick
@@ -48,6 +57,12 @@ pub struct UdpSettings {
     /// Silence after which the plant goes to its safe state, ms.
     #[serde(default = "default_timeout")]
     pub sensor_timeout_ms: u32,
+    /// The address sensor packets must come from; datagrams from any other
+    /// are refused and counted. Unset: the robot's address. Port 0: any
+    /// port of that host (a robot that sends from another port than it
+    /// listens on).
+    #[serde(default)]
+    pub sensor_from: Option<SocketAddr>,
     /// Low-pass every received packet's q as affctrllib's `AffState` does
     /// (5th-order Butterworth, 10 Hz at the robot's 100 Hz): the robot
     /// sends raw readings, and so does `affetto-sim`.
@@ -79,6 +94,7 @@ impl Default for UdpSettings {
             robot: default_robot(),
             listen: default_listen(),
             sensor_timeout_ms: default_timeout(),
+            sensor_from: None,
             filter: default_filter(),
             filter_pressures: default_filter(),
         }
@@ -98,8 +114,25 @@ pub struct AffettoUdp {
     /// the first packet.
     filter: Option<PacketFilter>,
     filter_primed: bool,
+    /// The last accepted sensor datagram (to tell a duplicate).
+    last_raw: [u8; MAX_DATAGRAM],
+    last_len: usize,
+    /// A fresh packet was taken since the last tick's refresh.
+    fresh: bool,
     counters: Arc<PlantCounters>,
 }
+
+impl UdpSettings {
+    /// True if a datagram from `from` may be a sensor packet of the robot.
+    #[must_use]
+    pub fn accepts(&self, from: SocketAddr) -> bool {
+        let want = self.sensor_from.unwrap_or(self.robot);
+        from.ip() == want.ip() && (want.port() == 0 || from.port() == want.port())
+    }
+}
+
+/// The longest datagram read, bytes (a sensor packet is at most ~300).
+const MAX_DATAGRAM: usize = 1024;
 
 /// The robot's sensor rate, Hz (affctrllib: `[affetto.state] freq = 100`).
 pub const SENSOR_RATE_HZ: f64 = 100.0;
@@ -127,6 +160,9 @@ impl AffettoUdp {
                     .unwrap_or_else(|e| unreachable!("a valid constant design: {e}"))
             }),
             filter_primed: false,
+            last_raw: [0; MAX_DATAGRAM],
+            last_len: 0,
+            fresh: false,
             counters: Arc::new(PlantCounters::default()),
         }
     }
@@ -160,41 +196,23 @@ impl AffettoUdp {
 
     /// Takes every waiting datagram; keeps the newest valid sensor packet.
     fn drain(&mut self) {
-        let Ok(socket) = self.socket.as_ref() else {
-            return;
-        };
-        let mut buf = [0u8; 1024];
+        let mut buf = [0u8; MAX_DATAGRAM];
         loop {
+            let Ok(socket) = self.socket.as_ref() else {
+                return;
+            };
             match socket.recv_from(&mut buf) {
+                Ok((_, from)) if !self.settings.accepts(from) => {
+                    self.counters.wrong_source.fetch_add(1, Ordering::Relaxed);
+                }
                 Ok((n, _)) => match wire::parse_sensor(&buf[..n]) {
                     Ok(v) => {
-                        let q: [f64; NJ] = std::array::from_fn(|j| v[3 * j]);
-                        let p: [f64; N_CHAMBERS] =
-                            std::array::from_fn(|c| v[3 * (c / 2) + 1 + c % 2]);
-                        // After a silence the filter would ring from the
-                        // old readings: start it anew at the first packet.
-                        if self.last_packet.elapsed().as_secs_f64() * 1e3
-                            >= f64::from(self.settings.sensor_timeout_ms)
-                        {
-                            self.filter_primed = false;
+                        if buf[..n] == self.last_raw[..self.last_len] {
+                            self.counters.repeated.fetch_add(1, Ordering::Relaxed);
                         }
-                        match &mut self.filter {
-                            Some(f) => {
-                                if !self.filter_primed {
-                                    f.reset_to(&q, &p);
-                                    self.filter_primed = true;
-                                }
-                                f.process(&q, &p);
-                                self.q = *f.q_pct();
-                                self.pressure = *f.pressures_kpa();
-                            }
-                            None => {
-                                self.q = q;
-                                self.pressure = p;
-                            }
-                        }
-                        self.last_packet = Instant::now();
-                        self.counters.packets.fetch_add(1, Ordering::Relaxed);
+                        self.last_len = n;
+                        self.last_raw[..n].copy_from_slice(&buf[..n]);
+                        self.take(&v);
                     }
                     Err(_) => {
                         self.counters.malformed.fetch_add(1, Ordering::Relaxed);
@@ -205,6 +223,38 @@ impl AffettoUdp {
                 Err(_) => return,
             }
         }
+    }
+
+    /// Takes one sensor packet's 18 values (through the filter, if any).
+    fn take(&mut self, v: &[f64; wire::SENSOR_VALUES]) {
+        let q: [f64; NJ] = std::array::from_fn(|j| v[3 * j]);
+        let p: [f64; N_CHAMBERS] = std::array::from_fn(|c| v[3 * (c / 2) + 1 + c % 2]);
+        // After a silence the filter would ring from the old readings:
+        // start it anew at the first packet.
+        if self.last_packet.elapsed().as_secs_f64() * 1e3
+            >= f64::from(self.settings.sensor_timeout_ms)
+        {
+            self.filter_primed = false;
+        }
+        match &mut self.filter {
+            Some(f) => {
+                if !self.filter_primed {
+                    f.reset_to(&q, &p);
+                    self.filter_primed = true;
+                }
+                f.process(&q, &p);
+                self.q = *f.q_pct();
+                self.pressure = *f.pressures_kpa();
+            }
+            None => {
+                self.q = q;
+                self.pressure = p;
+            }
+        }
+        self.last_packet = Instant::now();
+        self.fresh = true;
+        self.counters.packets.fetch_add(1, Ordering::Relaxed);
+        self.counters.link_down.store(false, Ordering::Relaxed);
     }
 }
 
@@ -231,13 +281,18 @@ impl Plant for AffettoUdp {
     }
 
     fn refresh(&mut self) -> Result<(), PlantFault> {
+        self.fresh = false;
         self.drain();
+        if !self.fresh && self.counters.packets.load(Ordering::Relaxed) > 0 {
+            self.counters.gaps.fetch_add(1, Ordering::Relaxed);
+        }
         // The time-out holds to the tick: a silence that would pass it before
         // the next tick ends the rollout now.
         let silent = self.last_packet.elapsed().as_secs_f64();
         let ms = (silent * 1e3) as u32;
         if ((silent + self.period_s) * 1e3) as u32 >= self.settings.sensor_timeout_ms {
             self.counters.timeouts.fetch_add(1, Ordering::Relaxed);
+            self.counters.link_down.store(true, Ordering::Relaxed);
             return Err(PlantFault::SensorTimeout { ms });
         }
         Ok(())
