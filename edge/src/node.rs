@@ -292,6 +292,11 @@ pub fn run_robot<R: Robot>(
     counters.stop.store(true, Ordering::Relaxed);
     control.thread().unpark();
     let _ = control.join();
+    // The loop's whole run, for whoever compares runs (`RUST_LOG=info`).
+    let timing = lock(&comms_side).take_timing(&counters);
+    if let Ok(json) = wire::to_json(&timing) {
+        tracing::info!(edge = %id, "loop timing at exit: {}", String::from_utf8_lossy(&json));
+    }
     drop((_cmd, _learners, _model, _exec, _status, _token));
     let _ = node.close();
     Ok(())

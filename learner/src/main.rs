@@ -8,6 +8,7 @@
 //! * `experiment …` — the paper's figures, the plant, memory and ILC studies;
 //! * `memory inspect|export|import` — a durable memory directory;
 //! * `bench hop|rt` — benchmarks that need processes;
+//! * `view` — a live Foxglove view of a running system (feature `view`);
 //! * `edge-worker`, `affetto-sim`, `bench-pong` (hidden) — the edge's `run`
 //!   and simulator, so that this binary can spawn simulated edges.
 
@@ -55,6 +56,11 @@ enum Command {
     /// Benchmarks that need processes.
     #[command(subcommand)]
     Bench(commands::bench::Bench),
+    /// A live view of a running system for Foxglove or Lichtblick: its
+    /// rollouts, the learner's progress, model versions and the edges'
+    /// status and loop timing, on a Foxglove WebSocket server (the
+    /// recordings' channels). Built with `--features view`.
+    View(commands::view::ViewArgs),
     /// The raw zenoh pong side of `bench hop`.
     #[command(hide = true)]
     BenchPong {
@@ -92,6 +98,7 @@ impl Command {
             Command::EdgeWorker(args) => skillmem_edge::cli::run_edge(args),
             Command::AffettoSim(args) => skillmem_edge::affetto_sim::run(&args),
             Command::Bench(bench) => bench.run(),
+            Command::View(args) => args.run(),
             Command::BenchPong { listen, connect } => commands::bench::pong(listen, connect),
             Command::Experiment(e) => e.run(),
         }

@@ -53,6 +53,7 @@ fn every_file_in_deploy_parses() {
                 assert!(ok, "{}: unexpected ExecStart {exec}", path.display());
             }
             Some("md") => continue,
+            Some("json") if name == "skillmem.json" => check_layout(path),
             // Scripts run by the tests that use them (router_acl.rs runs
             // the lab-CA script); here: a shell script with its shebang.
             Some("sh") => {
@@ -69,4 +70,72 @@ fn every_file_in_deploy_parses() {
         checked += 1;
     }
     assert!(checked >= 9, "only {checked} files checked");
+}
+
+/// The channels the view and the recordings have for an edge `edge-1`, by
+/// topic, each with its schema's fields ([`skillmem_lab::channels`]).
+fn channels() -> std::collections::BTreeMap<String, Vec<String>> {
+    use skillmem_lab::channels as c;
+    let fields = |(_, schema): (&str, Vec<u8>)| -> Vec<String> {
+        let v: serde_json::Value = serde_json::from_slice(&schema).expect("a JSON schema");
+        v["properties"]
+            .as_object()
+            .expect("properties")
+            .keys()
+            .cloned()
+            .collect()
+    };
+    let mut out = std::collections::BTreeMap::new();
+    for s in c::SIGNALS {
+        out.insert(format!("/edge-1/{s}"), fields(c::signal_schema()));
+    }
+    out.insert("/edge-1/status".into(), fields(c::status_schema()));
+    out.insert("/edge-1/timing".into(), fields(c::timing_schema()));
+    out.insert(c::TASK_TOPIC.into(), fields(c::task_schema()));
+    out.insert(
+        "/learner/rollout".into(),
+        fields(c::rollout_progress_schema()),
+    );
+    out.insert("/learner/test".into(), fields(c::test_progress_schema()));
+    out.insert("/learner/model".into(), fields(c::model_schema()));
+    out
+}
+
+/// Every message path of the Foxglove layout names a channel and a field
+/// of its schema.
+fn check_layout(path: &Path) {
+    let text = std::fs::read_to_string(path).expect("read");
+    let layout: serde_json::Value = serde_json::from_str(&text).expect("the layout is JSON");
+    let known = channels();
+    let mut paths = Vec::new();
+    fn walk(v: &serde_json::Value, out: &mut Vec<String>) {
+        match v {
+            serde_json::Value::Object(m) => {
+                for (k, v) in m {
+                    match (k.as_str(), v) {
+                        ("value" | "topicPath", serde_json::Value::String(s)) => {
+                            out.push(s.clone())
+                        }
+                        _ => walk(v, out),
+                    }
+                }
+            }
+            serde_json::Value::Array(a) => a.iter().for_each(|v| walk(v, out)),
+            _ => {}
+        }
+    }
+    walk(&layout["configById"], &mut paths);
+    assert!(paths.len() >= 10, "{paths:?}");
+    for p in &paths {
+        let (topic, field) = p.split_once('.').unwrap_or((p.as_str(), ""));
+        let fields = known
+            .get(topic)
+            .unwrap_or_else(|| panic!("{}: {p} names no channel", path.display()));
+        let field = field.split(['[', '.']).next().unwrap_or_default();
+        assert!(
+            field.is_empty() || fields.iter().any(|f| f == field),
+            "{}: {p}: no field {field} in {topic}'s schema {fields:?}",
+            path.display()
+        );
+    }
 }

@@ -81,10 +81,56 @@ fn two_edges_train_one_memory_and_both_contribute() {
             let _ = tx.send(json);
         })
         .expect("subscribe");
+    // The learner's progress, as any client sees it.
+    let (ptx, progress) = mpsc::channel();
+    let _progress = service
+        .link()
+        .node()
+        .subscribe_raw(&keys::all_progress(&skill), move |json| {
+            let _ = ptx.send(json);
+        })
+        .expect("subscribe");
     let dir = std::env::temp_dir().join(format!("skillmem-train-rec-{}", std::process::id()));
     let recorder = Recorder::create(&dir.join("arm2-train.mcap"), "arm2").expect("recorder");
     let result = train(&service, tasks(4), &live, &|_, _| {}, Some(&recorder)).expect("session");
     assert_eq!(result.snapshots.last().map(|m| m.version), Some(4));
+    // One progress message per rollout and per task, each task's count of
+    // rollout messages its report's, the versions 1–4.
+    let mut rollout_msgs: HashMap<String, usize> = HashMap::new();
+    let mut task_msgs = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while task_msgs.len() < 4 {
+        let json = progress
+            .recv_timeout(deadline.saturating_duration_since(Instant::now()))
+            .expect("progress before the deadline");
+        let v: serde_json::Value = serde_json::from_slice(&json).expect("JSON");
+        assert_eq!(v["learner"], "learner", "{v}");
+        match v["kind"].as_str() {
+            Some("rollout") => {
+                assert!(v["mse"].as_f64().is_some_and(f64::is_finite), "{v}");
+                assert!(v["delay_s"].as_f64().is_some(), "{v}");
+                *rollout_msgs.entry(v["task"].to_string()).or_default() += 1;
+            }
+            Some("task") => task_msgs.push(v),
+            other => panic!("unexpected progress kind {other:?}"),
+        }
+    }
+    for (edge, report) in &result.reports {
+        let task_v = serde_json::to_value(&report.task.0).expect("json");
+        let task = task_v.to_string();
+        let msg = task_msgs
+            .iter()
+            .find(|v| v["task"] == task_v)
+            .expect("a task message per report");
+        assert_eq!(msg["edge"], edge.as_str());
+        assert_eq!(msg["rollouts"].as_u64(), Some(report.rollouts as u64));
+        assert_eq!(msg["model_version"].as_u64(), Some(report.version));
+        assert_eq!(
+            rollout_msgs.get(&task).copied(),
+            Some(report.rollouts),
+            "{task}"
+        );
+    }
     let recorded = recorder.finish().expect("recording");
     // Every consolidated version reached the edge as a pushed change, with
     // its rollout count never going back.

@@ -14,6 +14,7 @@
 //! | `skillmem/<skill>/predict` (queryable) | [`PredictRequest`] → [`Theta`] | learner | any client | — |
 //! | `skillmem/<skill>/status/<node>` (queryable; replies carry the node's own key) | () → JSON [`EdgeStatus`] / [`LearnerStatus`] | edge, learner | any client, any language | — |
 //! | `skillmem/<skill>/status/<edge>` (put on change) | JSON [`EdgeStatus`] | edge | monitors, tests | reliable, block |
+//! | `skillmem/<skill>/learner/<learner>/progress` | JSON [`Progress`] | learner | live views, any client | reliable, block |
 //! | `skillmem/<skill>/alive/edge/<edge>` (liveliness) | — | edge | learner | — |
 //! | `skillmem/<skill>/alive/learner/<learner>` (liveliness) | — | learner | edges, tools | — |
 //!
@@ -22,6 +23,7 @@
 //! and reply types.
 //!
 //! [`EdgeStatus`]: crate::msg::EdgeStatus
+//! [`Progress`]: crate::msg::Progress
 //! [`LearnerStatus`]: crate::msg::LearnerStatus
 
 use std::marker::PhantomData;
@@ -128,6 +130,13 @@ pub fn all_rollout_reports(skill: &NodeId) -> Topic<RolloutReport> {
     Topic::new(format!("{ROOT}/{skill}/edge/*/record"))
 }
 
+/// Rollout commands to every edge of a skill (for monitors: which τ a
+/// rollout id ran).
+#[must_use]
+pub fn all_rollout_commands(skill: &NodeId) -> Topic<RolloutCommand> {
+    Topic::new(format!("{ROOT}/{skill}/edge/*/cmd"))
+}
+
 /// Execute τ from the edge's local model.
 #[must_use]
 pub fn exec(skill: &NodeId, edge: &NodeId) -> Query<ExecRequest, RolloutReport> {
@@ -138,6 +147,18 @@ pub fn exec(skill: &NodeId, edge: &NodeId) -> Query<ExecRequest, RolloutReport> 
 #[must_use]
 pub fn telemetry(skill: &NodeId, edge: &NodeId) -> Topic<LoopTiming> {
     Topic::new(format!("{ROOT}/{skill}/edge/{edge}/telemetry"))
+}
+
+/// Loop telemetry of every edge of a skill.
+#[must_use]
+pub fn all_telemetry(skill: &NodeId) -> Topic<LoopTiming> {
+    Topic::new(format!("{ROOT}/{skill}/edge/*/telemetry"))
+}
+
+/// Every node's status of a skill, JSON.
+#[must_use]
+pub fn all_status(skill: &NodeId) -> String {
+    format!("{ROOT}/{skill}/status/*")
 }
 
 /// Model versions of a skill.
@@ -162,6 +183,18 @@ pub fn predict(skill: &NodeId) -> Query<PredictRequest, Theta> {
 #[must_use]
 pub fn status(skill: &NodeId, node: &NodeId) -> String {
     format!("{ROOT}/{skill}/status/{node}")
+}
+
+/// A learner's progress, JSON ([`crate::msg::Progress`]).
+#[must_use]
+pub fn progress(skill: &NodeId, learner: &NodeId) -> String {
+    format!("{ROOT}/{skill}/learner/{learner}/progress")
+}
+
+/// Every learner's progress of a skill.
+#[must_use]
+pub fn all_progress(skill: &NodeId) -> String {
+    format!("{ROOT}/{skill}/learner/*/progress")
 }
 
 /// Liveliness token of an edge.
@@ -192,6 +225,16 @@ pub fn alive_learners(skill: &NodeId) -> Liveliness {
 #[must_use]
 pub fn node_of_liveliness(key: &str) -> Option<NodeId> {
     key.rsplit('/').next().and_then(|n| NodeId::new(n).ok())
+}
+
+/// The edge of a key under `skillmem/<skill>/edge/<edge>/…`.
+#[must_use]
+pub fn edge_of_key(key: &str) -> Option<NodeId> {
+    let mut parts = key.split('/');
+    match (parts.next(), parts.next(), parts.next(), parts.next()) {
+        (Some(ROOT), Some(_), Some("edge"), Some(edge)) => NodeId::new(edge).ok(),
+        _ => None,
+    }
 }
 
 /// The edge whose key a rollout report was put on
@@ -231,6 +274,9 @@ mod tests {
         assert_eq!(all_rollout_reports(&s).key(), "skillmem/arm2/edge/*/record");
         assert_eq!(model_latest(&s).key(), "skillmem/arm2/model/latest");
         assert_eq!(alive_edge(&s, &e).key(), "skillmem/arm2/alive/edge/edge-1");
+        let l = NodeId::new("learner-1").expect("valid");
+        assert_eq!(progress(&s, &l), "skillmem/arm2/learner/learner-1/progress");
+        assert_eq!(all_progress(&s), "skillmem/arm2/learner/*/progress");
         assert_eq!(
             node_of_liveliness(alive_edge(&s, &e).key()),
             Some(e.clone())

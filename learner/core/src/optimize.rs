@@ -111,6 +111,31 @@ impl IlcOutcome {
     }
 }
 
+/// Where an ILC run on a task starts ([`crate::skill::Skill::begin_task`]).
+#[derive(Clone, Debug)]
+pub struct TaskStart {
+    /// θ₀ = PS(τ).
+    pub theta0: Theta,
+    /// The skill's delay prior.
+    pub prior: Option<DelayEstimate>,
+    /// The task's expected floor ([`crate::floor`]), when the stop rule uses one.
+    pub floor: Option<f64>,
+}
+
+/// One rollout of an ILC run, as an observer of [`optimize_observed`] sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RolloutSeen {
+    /// Its index in the task's run, from 1 (1: θ₀ = PS(τ)).
+    pub rollout: usize,
+    /// Its MSE.
+    pub mse: f64,
+    /// The task's delay estimate as of this rollout: on rollout 1 the one
+    /// the first update uses (the prior, or the tracking lag); from rollout
+    /// 2 on the one measured between rollouts 1 and 2, which every later
+    /// update uses.
+    pub delay: DelayEstimate,
+}
+
 /// Runs ILC on `task` from `theta0` until the stop rule fires.
 ///
 /// `maps` holds the DMP maps used to re-encode updates; `prior` is the
@@ -125,6 +150,29 @@ pub fn optimize<R: RolloutRunner + ?Sized>(
     prior: Option<DelayEstimate>,
     floor: Option<f64>,
 ) -> Result<IlcOutcome, IlcError> {
+    let start = TaskStart {
+        theta0,
+        prior,
+        floor,
+    };
+    optimize_observed(runner, task, start, config, maps, &mut |_| {})
+}
+
+/// [`optimize`], telling `observer` of every rollout as its MSE is known
+/// (a live view of the run: the learner publishes it as its progress).
+pub fn optimize_observed<R: RolloutRunner + ?Sized>(
+    runner: &mut R,
+    task: &Task,
+    start: TaskStart,
+    config: &IlcConfig,
+    maps: &mut MapCache,
+    observer: &mut dyn FnMut(&RolloutSeen),
+) -> Result<IlcOutcome, IlcError> {
+    let TaskStart {
+        theta0,
+        prior,
+        floor,
+    } = start;
     let first = runner.rollout(task, &theta0)?;
     let period = first.q.period_s();
     // The rollout's length and period select the DMP map (built on first use).
@@ -150,6 +198,11 @@ pub fn optimize<R: RolloutRunner + ?Sized>(
     let mut tracker = StopTracker::with_floor(config.stop, floor);
     let mut mse = vec![first.mse()];
     tracker.observe(mse[0]);
+    observer(&RolloutSeen {
+        rollout: 1,
+        mse: mse[0],
+        delay,
+    });
     let mut step = IlcStep::new(config.window);
     let mut best = (theta0, first);
     // The record the next update starts from, when it is not the best one.
@@ -179,6 +232,11 @@ pub fn optimize<R: RolloutRunner + ?Sized>(
         }
         let m = record.mse();
         mse.push(m);
+        observer(&RolloutSeen {
+            rollout: mse.len(),
+            mse: m,
+            delay,
+        });
         let best_before = tracker.best();
         if tracker.observe(m) {
             best = (theta, record);

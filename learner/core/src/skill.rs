@@ -44,16 +44,7 @@ pub struct SkillSpec {
     pub probe_task: Option<Task>,
 }
 
-/// Where an ILC run on a task starts ([`Skill::begin_task`]).
-#[derive(Clone, Debug)]
-pub struct TaskStart {
-    /// θ₀ = PS(τ).
-    pub theta0: Theta,
-    /// The skill's delay prior.
-    pub prior: Option<DelayEstimate>,
-    /// The task's expected floor ([`crate::floor`]), when the stop rule uses one.
-    pub floor: Option<f64>,
-}
+pub use crate::optimize::TaskStart;
 
 /// Feed-forward bumps of a delay probe.
 const PROBE_REPEATS: usize = 8;

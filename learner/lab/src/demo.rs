@@ -280,6 +280,15 @@ fn run_skill(
         r.finish_and_report()?;
     }
     let test_mse: Vec<f64> = mse.iter().map(|m| mean(m)).collect();
+    for ((model, per_task), &m) in models.iter().zip(&mse).zip(&test_mse) {
+        service.publish_progress(&skillmem_shared::msg::Progress::Test {
+            learner: service.id().to_string(),
+            model_version: model.version,
+            samples: model.samples,
+            test_mse: m,
+            per_task: per_task.clone(),
+        });
+    }
     let zero_ffwd_mse = test_mse[0];
     let per_edge = service.link().rollouts_per_edge();
     let axes = (skill.spec)(cfg.seed).space.axes().to_vec();

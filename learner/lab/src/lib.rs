@@ -17,6 +17,7 @@ pub use skillmem_core::{
     stop, store,
 };
 
+pub mod channels;
 pub mod config;
 pub mod demo;
 pub mod experiment;
@@ -24,3 +25,5 @@ pub mod hostile;
 pub mod plot;
 pub mod record;
 pub mod service;
+#[cfg(feature = "view")]
+pub mod view;

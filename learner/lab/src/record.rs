@@ -1,21 +1,13 @@
 //! Recordings: every rollout of a run, and the learner's view of each task,
 //! into one MCAP file (`--record DIR`), written by a thread of its own.
 //!
-//! Channels (JSON messages, each with a JSON Schema; log time = ns since the
-//! recording began):
-//!
-//! | topic | one message per | fields |
-//! |---|---|---|
-//! | `/<robot>/q_ref`, `/<robot>/q`, `/<robot>/u_ffwd`, `/<robot>/u_fb` | rollout | `rep` (`null` for the zero feed-forward baseline and outside experiments), `rollout` (1, 2, … over the run), `task`, `mse`, `period_s`, `values` (one array per DOF) |
-//! | `/<robot>/pressure` | rollout of a plant that senses pressures (Affetto) | the same; `values` one array per chamber `[p_a1, p_b1, p_a2, …]`, kPa |
-//! | `/learner/task` | consolidated training task | `rep` (`null` outside experiments), `n`, `edge` (`null` in process), `task`, `rollouts`, `first_mse`, `best_mse`, `stop`, `delay_s`, `delay_source`, `model_version` |
-//!
+//! Channels: [`crate::channels`] (JSON messages, each with a JSON Schema;
+//! log time = ns since the recording began): the rollout signals
+//! `/<robot>/q_ref`, `q`, `u_ffwd`, `u_fb`, `pressure` and `/learner/task`.
 //! `<robot>` is the edge that ran the rollout (`train`, `demo`: one set of
 //! channels per robot), or the skill's name for the in-process models of
 //! the experiments.
 //!
-//! Units are the skill's (arm2: rad and N·m; Affetto: % of range and kPa;
-//! pressures in kPa).
 //! A skill with a delay probe (Affetto) also records the probe's rollouts,
 //! as ordinary rollouts of the repetition whose first task ran it.
 //! The rollouts arrive from runners (in process, or records that came back
@@ -34,16 +26,14 @@ use std::time::Instant;
 
 use anyhow::Context;
 use serde_json::{json, Value};
+
+use crate::channels::{self, SIGNALS};
 use skillmem_shared::dmp::Theta;
 use skillmem_shared::rollout::RolloutRecord;
 use skillmem_shared::task::Task;
 
 use crate::runner::{RolloutRunner, RunnerError};
 use crate::skill::TaskReport;
-
-/// The signal families of a rollout, each a channel; the last only where
-/// the plant senses pressures.
-const SIGNALS: [&str; 5] = ["q_ref", "q", "u_ffwd", "u_fb", "pressure"];
 
 enum Item {
     Rollout {
@@ -78,22 +68,6 @@ pub struct Recorder {
     rollouts: AtomicU64,
 }
 
-fn schema(title: &str, fields: &[(&str, Value)]) -> Vec<u8> {
-    let properties: serde_json::Map<String, Value> = fields
-        .iter()
-        .map(|(k, v)| ((*k).to_string(), v.clone()))
-        .collect();
-    let required: Vec<&str> = fields.iter().map(|(k, _)| *k).collect();
-    serde_json::to_vec(&json!({
-        "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "title": title,
-        "type": "object",
-        "properties": properties,
-        "required": required,
-    }))
-    .unwrap_or_default()
-}
-
 fn write_all(path: &Path, skill: &str, rx: &Receiver<Item>) -> anyhow::Result<RecordingSummary> {
     let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
     let mut w = mcap::WriteOptions::new()
@@ -101,45 +75,15 @@ fn write_all(path: &Path, skill: &str, rx: &Receiver<Item>) -> anyhow::Result<Re
         .profile("")
         .create(BufWriter::new(file))
         .context("cannot start the MCAP file")?;
-    let num = json!({"type": "number"});
-    let tau = json!({"type": "array", "items": {"type": "number"}});
-    let signal = schema(
-        "skillmem.RolloutSignal",
-        &[
-            ("rep", json!({"type": ["integer", "null"]})),
-            ("rollout", json!({"type": "integer"})),
-            ("task", tau.clone()),
-            ("mse", num.clone()),
-            ("period_s", num.clone()),
-            (
-                "values",
-                json!({"type": "array", "items": {"type": "array", "items": {"type": "number"}}}),
-            ),
-        ],
-    );
-    let task_schema = schema(
-        "skillmem.TaskReport",
-        &[
-            ("rep", json!({"type": ["integer", "null"]})),
-            ("n", json!({"type": "integer"})),
-            ("edge", json!({"type": ["string", "null"]})),
-            ("task", tau),
-            ("rollouts", json!({"type": "integer"})),
-            ("first_mse", num.clone()),
-            ("best_mse", num.clone()),
-            ("stop", json!({"type": "string"})),
-            ("delay_s", num),
-            ("delay_source", json!({"type": "string"})),
-            ("model_version", json!({"type": "integer"})),
-        ],
-    );
-    let signal_id = w.add_schema("skillmem.RolloutSignal", "jsonschema", &signal)?;
-    let task_id = w.add_schema("skillmem.TaskReport", "jsonschema", &task_schema)?;
+    let (signal_name, signal) = channels::signal_schema();
+    let (task_name, task_schema) = channels::task_schema();
+    let signal_id = w.add_schema(signal_name, "jsonschema", &signal)?;
+    let task_id = w.add_schema(task_name, "jsonschema", &task_schema)?;
     let none = BTreeMap::new();
     // Each robot's signal channels, added as its first rollout with that
     // signal comes.
     let mut robots: BTreeMap<String, [Option<u16>; SIGNALS.len()]> = BTreeMap::new();
-    let task_channel = w.add_channel(task_id, "/learner/task", "json", &none)?;
+    let task_channel = w.add_channel(task_id, channels::TASK_TOPIC, "json", &none)?;
     let start = Instant::now();
     let (mut sequence, mut rollouts) = (0u32, 0u64);
     let mut put =
@@ -186,12 +130,10 @@ fn write_all(path: &Path, skill: &str, rx: &Receiver<Item>) -> anyhow::Result<Re
                             &none,
                         )?),
                     };
-                    let values: Vec<&[f64]> = (0..s.channels()).map(|j| s.channel(j)).collect();
                     put(
                         &mut w,
                         *channel,
-                        &json!({"rep": rep, "rollout": rollout, "task": task, "mse": mse,
-                                "period_s": s.period_s(), "values": values}),
+                        &channels::signal_json(rep, rollout, &task, mse, s),
                     )?;
                 }
             }

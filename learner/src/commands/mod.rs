@@ -14,6 +14,7 @@ pub mod memory_dir;
 pub mod paper;
 pub mod plant;
 pub mod service;
+pub mod view;
 
 use skillmem_lab::experiment::local;
 use skillmem_lab::runner::RolloutRunner;

@@ -13,9 +13,9 @@ use std::time::Duration;
 
 use skillmem_shared::keys;
 use skillmem_shared::model::ElmModel;
-use skillmem_shared::msg::{LearnerStatus, NodeId};
+use skillmem_shared::msg::{LearnerStatus, NodeId, Progress};
 use skillmem_shared::wire;
-use skillmem_transport::{Handle, Node, Publisher, Qos};
+use skillmem_transport::{Handle, JsonPublisher, Node, Publisher, Qos};
 
 use super::edges::EdgeLink;
 use crate::skill::{Skill, SkillSpec};
@@ -31,6 +31,8 @@ pub struct LearnerService {
     models: Publisher<ElmModel>,
     /// How its sessions retry faulted rollouts.
     retry: super::retry::RetryPolicy,
+    /// Its progress, JSON ([`Progress`]).
+    progress: JsonPublisher,
     _handles: Vec<Handle>,
 }
 
@@ -72,6 +74,7 @@ impl LearnerService {
         let skill = Arc::new(Mutex::new(skill));
         let link = EdgeLink::new(node.clone(), skill_name.clone(), timeout)?;
         let models = node.publisher(&keys::model(&skill_name), Qos::Reliable)?;
+        let progress = node.json_publisher(&keys::progress(&skill_name, &id))?;
         let mut handles = Vec::new();
         {
             let latest = latest.clone();
@@ -133,6 +136,7 @@ impl LearnerService {
             latest,
             models,
             retry: super::retry::RetryPolicy::default(),
+            progress,
             _handles: handles,
         })
     }
@@ -201,6 +205,25 @@ impl LearnerService {
             std::thread::sleep(Duration::from_millis(20));
         }
         behind
+    }
+
+    /// Publishes one progress message (a lost one is logged, never an error
+    /// of the session's: the progress is for watching).
+    pub fn publish_progress(&self, p: &Progress) {
+        match wire::to_json(p) {
+            Ok(json) => {
+                if let Err(e) = self.progress.put(json) {
+                    tracing::debug!("progress not published: {e}");
+                }
+            }
+            Err(e) => tracing::warn!("progress not encoded: {e}"),
+        }
+    }
+
+    /// Its name.
+    #[must_use]
+    pub fn id(&self) -> &NodeId {
+        &self.id
     }
 
     /// How its sessions retry faulted rollouts ([`super::retry`]).

@@ -28,14 +28,14 @@ use std::time::Duration;
 
 use skillmem_shared::dmp::{DmpConfig, MapCache, Theta};
 use skillmem_shared::model::ElmModel;
-use skillmem_shared::msg::NodeId;
+use skillmem_shared::msg::{NodeId, Progress};
 use skillmem_shared::task::Task;
 
 use super::edges::{EdgeLink, RemoteError, RemoteRunner};
 use super::learner::LearnerService;
 use super::retry::{chain, EdgeReady, RetryCounts, RetryPolicy, RetryingRunner};
 use super::work_queue::WorkQueue;
-use crate::optimize::optimize;
+use crate::optimize::{optimize_observed, RolloutSeen};
 use crate::record::Recorder;
 use crate::runner::RolloutRunner;
 use crate::skill::{Skill, TaskReport};
@@ -208,14 +208,23 @@ fn run(
                             requeues,
                         } = taken.task().clone();
                         let start = lock(service.skill()).begin_task(&task)?;
-                        let outcome = match optimize(
+                        let mut seen = |r: &RolloutSeen| {
+                            service.publish_progress(&Progress::Rollout {
+                                learner: service.id().to_string(),
+                                edge: edge.to_string(),
+                                task: task.0.clone(),
+                                rollout: r.rollout,
+                                mse: r.mse,
+                                delay_s: r.delay.seconds,
+                            });
+                        };
+                        let outcome = match optimize_observed(
                             &mut runner,
                             &task,
-                            start.theta0,
+                            start,
                             ilc,
                             &mut maps,
-                            start.prior,
-                            start.floor,
+                            &mut seen,
                         ) {
                             Ok(o) => o,
                             // Its edge is gone or silent: the task goes
@@ -270,11 +279,27 @@ fn run(
                         service.greet_new_edges(Duration::ZERO);
                         progress(edge, &report);
                         let mut r = lock(result);
+                        let n = r.reports.len() + 1;
                         if let Some(rec) = recorder {
-                            rec.session_task(r.reports.len() + 1, edge.as_str(), &report);
+                            rec.session_task(n, edge.as_str(), &report);
                         }
+                        let task_progress = Progress::Task {
+                            learner: service.id().to_string(),
+                            edge: edge.to_string(),
+                            n,
+                            task: task.0.clone(),
+                            rollouts: report.rollouts,
+                            first_mse: report.first_mse,
+                            best_mse: report.best_mse,
+                            stop: format!("{:?}", report.reason),
+                            delay_s: report.delay.seconds,
+                            delay_source: format!("{:?}", report.delay.source),
+                            model_version: report.version,
+                        };
                         r.reports.push((edge.clone(), report));
                         r.snapshots.push(snapshot);
+                        drop(r);
+                        service.publish_progress(&task_progress);
                     }
                 })
             })
