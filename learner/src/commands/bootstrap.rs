@@ -107,6 +107,11 @@ pub struct BootstrapArgs {
     /// Record every rollout and task into DIR/<figure>.mcap (JSON messages with schemas).
     #[arg(long, value_name = "DIR")]
     record: Option<PathBuf>,
+    /// Keep each repetition's memory as a `--memory` directory, DIR/rep<r>
+    /// (absent or empty; `memory inspect`, `memory predict` and Python's
+    /// `skillmem.Memory.open` read it).
+    #[arg(long, value_name = "DIR")]
+    save_memory: Option<PathBuf>,
 }
 
 impl BootstrapArgs {
@@ -139,6 +144,7 @@ impl BootstrapArgs {
             port,
             edge_bin,
             record,
+            save_memory,
         } = args;
         let skill = figure.skill;
         check_plant(figure.name, skill.plant, plant)?;
@@ -233,6 +239,7 @@ impl BootstrapArgs {
             ilc_gain_scale,
             floor_margin,
             legacy_stop,
+            memory_dir: save_memory,
         };
         let start = Instant::now();
         eprintln!(

@@ -25,6 +25,23 @@ pub enum MemoryCommand {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Print θ = PS(τ) of DIR's memory for the task τ as JSON: `{"skill",
+    /// "version", "task", "dof", "per_dof", "theta": [[…K + 2 values…] per
+    /// DOF]}`, every value written so that it reads back to the same bits
+    /// (Python's `skillmem.Memory.open(DIR).predict(τ)` gives the same).
+    Predict {
+        /// The memory directory.
+        dir: PathBuf,
+        /// τ, its axes' values separated by commas (arm2: shape,load_kg;
+        /// Affetto: shape,duration_s).
+        #[arg(
+            long,
+            value_delimiter = ',',
+            allow_hyphen_values = true,
+            required = true
+        )]
+        task: Vec<f64>,
+    },
     /// Create the memory directory DIR (absent or empty) from an exported
     /// FILE; its PS(τ) is bit-identical to the exported one.
     Import {
@@ -59,6 +76,27 @@ impl MemoryCommand {
                     }
                     None => println!("{json}"),
                 }
+            }
+            MemoryCommand::Predict { dir, task } => {
+                let (inspection, state, _) = store::inspect(&dir, store::fresh_state)?;
+                let task = skillmem_shared::task::Task(task);
+                let theta = state.memory.predict(&task).map_err(|e| {
+                    anyhow::anyhow!(
+                        "--task {:?} for the memory of {}: {e}",
+                        task.0,
+                        dir.display()
+                    )
+                })?;
+                let rows: Vec<&[f64]> = (0..theta.dof()).map(|j| theta.of_dof(j)).collect();
+                let out = serde_json::json!({
+                    "skill": inspection.skill,
+                    "version": inspection.version,
+                    "task": task.0,
+                    "dof": theta.dof(),
+                    "per_dof": theta.per_dof(),
+                    "theta": rows,
+                });
+                println!("{out}");
             }
             MemoryCommand::Import { file, dir } => {
                 let text = std::fs::read_to_string(&file)

@@ -75,7 +75,7 @@ pub struct Figure {
 }
 
 /// Parameters of the experiment.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct BootstrapConfig {
     /// Repetitions.
     pub reps: usize,
@@ -107,6 +107,9 @@ pub struct BootstrapConfig {
     /// The stop rule before issue 15 (training tasks): 3 rollouts without
     /// 1 % progress, no floor rule; before the other overrides.
     pub legacy_stop: bool,
+    /// Keeps each repetition's memory durable in `<dir>/rep<r>` when set
+    /// (the same consolidations, journalled).
+    pub memory_dir: Option<std::path::PathBuf>,
 }
 
 impl BootstrapConfig {
@@ -128,6 +131,7 @@ impl BootstrapConfig {
             ilc_gain_scale: None,
             floor_margin: None,
             legacy_stop: false,
+            memory_dir: None,
         }
     }
 }
@@ -234,7 +238,20 @@ pub fn run_rep(
         Some(r) => r.runner(Some(rep), runners()),
         None => runners(),
     };
-    let mut skill = Skill::new(spec)?;
+    let mut skill = match &config.memory_dir {
+        Some(dir) => {
+            let dir = dir.join(format!("rep{rep}"));
+            anyhow::ensure!(
+                std::fs::read_dir(&dir).map_or(true, |mut d| d.next().is_none()),
+                "{}: not empty (--save-memory writes new memory directories)",
+                dir.display()
+            );
+            Skill::open(spec, &dir)
+                .with_context(|| format!("memory directory {}", dir.display()))?
+                .0
+        }
+        None => Skill::new(spec)?,
+    };
     let mut order = task_order(seed);
     let mut last = skill.evaluate(runner.as_mut(), test)?;
     let mut test_mse = vec![mean(&last)];
