@@ -404,6 +404,60 @@ fn a_killed_edge_hands_its_task_to_another() {
     assert!(by_victim < 8, "the surviving edge learnt the rest");
 }
 
+/// The session's only edge is killed mid-session and comes back (restarted
+/// under its name): the session waits for it and learns every task.
+#[test]
+fn a_session_whose_only_edge_comes_back_learns_every_task() {
+    let port = 17_830;
+    let service = learner(port);
+    let edges = EdgeProcesses::spawn(&program(), "edge-", 1, port + 1, port, "max").expect("spawn");
+    let live = service.link().wait_for_edges(1, WAIT);
+    assert_eq!(live.len(), 1);
+    service.greet_new_edges(Duration::ZERO);
+    let (tx, rx) = mpsc::channel::<()>();
+    let (killed_tx, killed) = mpsc::channel::<()>();
+    let killed = std::sync::Mutex::new(killed);
+    let restarter = std::thread::spawn(move || {
+        let mut edges = edges;
+        let _ = rx.recv_timeout(Duration::from_secs(30));
+        edges.kill(0);
+        let _ = killed_tx.send(());
+        std::thread::sleep(Duration::from_millis(500));
+        // The same name on another port: the edge restarted.
+        let again =
+            EdgeProcesses::spawn(&program(), "edge-", 1, port + 5, port, "max").expect("respawn");
+        (edges, again)
+    });
+    let tx = std::sync::Mutex::new(Some(tx));
+    let started = Instant::now();
+    let result = train(
+        &service,
+        tasks(4),
+        &live,
+        &|_, _| {
+            // After the first task: the edge dies before the next rollout.
+            if let Some(tx) = tx.lock().expect("lock").take() {
+                let _ = tx.send(());
+                let _ = killed
+                    .lock()
+                    .expect("lock")
+                    .recv_timeout(Duration::from_secs(30));
+            }
+        },
+        None,
+    )
+    .expect("the session waits for its edge and completes");
+    let _edges = restarter.join().expect("restarter");
+    assert_eq!(result.reports.len(), 4, "every task consolidated");
+    assert_eq!(result.snapshots.last().map(|m| m.version), Some(4));
+    // It waited for the restart (half a second after the kill).
+    assert!(
+        started.elapsed() >= Duration::from_millis(500),
+        "{:?}",
+        started.elapsed()
+    );
+}
+
 /// A record nobody subscribes to (the learner or the router away when the
 /// rollout ends) is held by the edge and delivered once a subscriber is
 /// back; the status counts what is held.

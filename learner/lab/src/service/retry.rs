@@ -41,7 +41,8 @@ pub struct RetryPolicy {
     /// robot is still silent).
     pub ready_wait_s: f64,
     /// Times a task is given back to the session's queue after its
-    /// rollouts kept faulting, before it is set aside (2).
+    /// rollouts kept faulting, before it is set aside (2); also the times a
+    /// session that lost every edge waits for edges to come back.
     pub requeues: u32,
 }
 

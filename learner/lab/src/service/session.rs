@@ -11,8 +11,10 @@
 //! with `EdgeLost`), or one that never listens or answers (`NotListening`
 //! after 10 s, `Timeout` after the rollout time-out: a liveliness token is
 //! all it takes to look like an edge), gives its task back to the queue
-//! ([`super::work_queue`]), for another edge; the session fails only if
-//! every edge is lost. A rollout whose plant faulted (the edge went to its
+//! ([`super::work_queue`]), for another edge; when every edge is lost with
+//! tasks left, the session waits (the retry policy's `ready_wait_s`) for
+//! edges to come back and goes on with them, at most `requeues` times, and
+//! fails only if none does. A rollout whose plant faulted (the edge went to its
 //! safe state, e.g. its robot's packets stopped) runs again once the edge
 //! says its plant is ready, the task's ILC state kept ([`super::retry`]);
 //! after the policy's tries the task goes back to the end of the queue, and
@@ -189,123 +191,144 @@ fn run(
         );
         edges.retain(|e| !silent.contains(e));
     }
-    std::thread::scope(|scope| {
-        let workers: Vec<_> = edges
-            .iter()
-            .map(|&edge| {
-                let (queue, result, ilc, dmp, given_back, counts) =
-                    (&queue, &result, &ilc, &dmp, &given_back, &counts);
-                scope.spawn(move || -> anyhow::Result<()> {
-                    let mut runner = retrying(service, edge, dmp, recorder, policy, counts);
-                    let mut maps = MapCache::new(dmp.clone());
-                    loop {
-                        let Some(taken) = queue.take() else {
-                            return Ok(());
-                        };
-                        let Queued {
-                            tag,
-                            task,
-                            requeues,
-                        } = taken.task().clone();
-                        let start = lock(service.skill()).begin_task(&task)?;
-                        let mut seen = |r: &RolloutSeen| {
-                            service.publish_progress(&Progress::Rollout {
-                                learner: service.id().to_string(),
-                                edge: edge.to_string(),
-                                task: task.0.clone(),
-                                rollout: r.rollout,
-                                mse: r.mse,
-                                delay_s: r.delay.seconds,
-                            });
-                        };
-                        let outcome = match optimize_observed(
-                            &mut runner,
-                            &task,
-                            start,
-                            ilc,
-                            &mut maps,
-                            &mut seen,
-                        ) {
-                            Ok(o) => o,
-                            // Its edge is gone or silent: the task goes
-                            // back to the queue for another edge, this
-                            // worker ends.
-                            Err(e) if RemoteError::is_edge_unavailable(&e) => {
-                                let why = chain(&e);
-                                tracing::warn!(
-                                    "edge {edge} lost during task {:?} ({why}): re-queued",
-                                    task.0
-                                );
-                                lock(given_back).push(format!("{edge}: {why}"));
-                                taken.give_back();
+    let mut edges: Vec<NodeId> = edges.into_iter().cloned().collect();
+    // Rounds: when every edge of one has been lost with tasks left, the
+    // session waits for edges to come back (an edge restarted, a network
+    // healed) and goes on with them; at most the policy's re-queues more.
+    let mut round = 0;
+    loop {
+        std::thread::scope(|scope| {
+            let workers: Vec<_> = edges
+                .iter()
+                .map(|edge| {
+                    let (queue, result, ilc, dmp, given_back, counts) =
+                        (&queue, &result, &ilc, &dmp, &given_back, &counts);
+                    scope.spawn(move || -> anyhow::Result<()> {
+                        let mut runner = retrying(service, edge, dmp, recorder, policy, counts);
+                        let mut maps = MapCache::new(dmp.clone());
+                        loop {
+                            let Some(taken) = queue.take() else {
                                 return Ok(());
-                            }
-                            // Its rollouts kept faulting: the task goes to
-                            // the end of the queue (its ILC progress is
-                            // lost), or, after its re-queues, aside.
-                            Err(e) if RemoteError::is_plant_fault(&e) => {
-                                let why = chain(&e);
-                                if requeues < policy.requeues {
+                            };
+                            let Queued {
+                                tag,
+                                task,
+                                requeues,
+                            } = taken.task().clone();
+                            let start = lock(service.skill()).begin_task(&task)?;
+                            let mut seen = |r: &RolloutSeen| {
+                                service.publish_progress(&Progress::Rollout {
+                                    learner: service.id().to_string(),
+                                    edge: edge.to_string(),
+                                    task: task.0.clone(),
+                                    rollout: r.rollout,
+                                    mse: r.mse,
+                                    delay_s: r.delay.seconds,
+                                });
+                            };
+                            let outcome = match optimize_observed(
+                                &mut runner,
+                                &task,
+                                start,
+                                ilc,
+                                &mut maps,
+                                &mut seen,
+                            ) {
+                                Ok(o) => o,
+                                // Its edge is gone or silent: the task goes
+                                // back to the queue for another edge, this
+                                // worker ends.
+                                Err(e) if RemoteError::is_edge_unavailable(&e) => {
+                                    let why = chain(&e);
                                     tracing::warn!(
-                                        "task {:?} on {edge}: {} faulted rollouts in a row ({why}): re-queued",
-                                        task.0, policy.tries
-                                    );
-                                    counts.requeues.fetch_add(1, Ordering::Relaxed);
-                                    taken.requeue(Queued {
-                                        tag,
-                                        task,
-                                        requeues: requeues + 1,
-                                    });
-                                } else {
-                                    tracing::error!(
-                                        "task {:?} set aside after {requeues} re-queues ({why})",
+                                        "edge {edge} lost during task {:?} ({why}): re-queued",
                                         task.0
                                     );
-                                    lock(result).set_aside.push((task, why));
+                                    lock(given_back).push(format!("{edge}: {why}"));
+                                    taken.give_back();
+                                    return Ok(());
                                 }
-                                continue;
+                                // Its rollouts kept faulting: the task goes to
+                                // the end of the queue (its ILC progress is
+                                // lost), or, after its re-queues, aside.
+                                Err(e) if RemoteError::is_plant_fault(&e) => {
+                                    let why = chain(&e);
+                                    if requeues < policy.requeues {
+                                        tracing::warn!(
+                                            "task {:?} on {edge}: {} faulted rollouts in a row ({why}): re-queued",
+                                            task.0, policy.tries
+                                        );
+                                        counts.requeues.fetch_add(1, Ordering::Relaxed);
+                                        taken.requeue(Queued {
+                                            tag,
+                                            task,
+                                            requeues: requeues + 1,
+                                        });
+                                    } else {
+                                        tracing::error!(
+                                            "task {:?} set aside after {requeues} re-queues ({why})",
+                                            task.0
+                                        );
+                                        lock(result).set_aside.push((task, why));
+                                    }
+                                    continue;
+                                }
+                                Err(e) => {
+                                    return Err(anyhow::Error::new(e)
+                                        .context(format!("training task {:?} on {edge}", task.0)))
+                                }
+                            };
+                            let (report, snapshot) = {
+                                let mut s = lock(service.skill());
+                                let report = s.finish_session_task(&task, &outcome, tag)?;
+                                (report, s.memory().snapshot())
+                            };
+                            service.publish(snapshot.clone());
+                            service.greet_new_edges(Duration::ZERO);
+                            progress(edge, &report);
+                            let mut r = lock(result);
+                            let n = r.reports.len() + 1;
+                            if let Some(rec) = recorder {
+                                rec.session_task(n, edge.as_str(), &report);
                             }
-                            Err(e) => {
-                                return Err(anyhow::Error::new(e)
-                                    .context(format!("training task {:?} on {edge}", task.0)))
-                            }
-                        };
-                        let (report, snapshot) = {
-                            let mut s = lock(service.skill());
-                            let report = s.finish_session_task(&task, &outcome, tag)?;
-                            (report, s.memory().snapshot())
-                        };
-                        service.publish(snapshot.clone());
-                        service.greet_new_edges(Duration::ZERO);
-                        progress(edge, &report);
-                        let mut r = lock(result);
-                        let n = r.reports.len() + 1;
-                        if let Some(rec) = recorder {
-                            rec.session_task(n, edge.as_str(), &report);
+                            let task_progress = Progress::Task {
+                                learner: service.id().to_string(),
+                                edge: edge.to_string(),
+                                n,
+                                task: task.0.clone(),
+                                rollouts: report.rollouts,
+                                first_mse: report.first_mse,
+                                best_mse: report.best_mse,
+                                stop: format!("{:?}", report.reason),
+                                delay_s: report.delay.seconds,
+                                delay_source: format!("{:?}", report.delay.source),
+                                model_version: report.version,
+                            };
+                            r.reports.push((edge.clone(), report));
+                            r.snapshots.push(snapshot);
+                            drop(r);
+                            service.publish_progress(&task_progress);
                         }
-                        let task_progress = Progress::Task {
-                            learner: service.id().to_string(),
-                            edge: edge.to_string(),
-                            n,
-                            task: task.0.clone(),
-                            rollouts: report.rollouts,
-                            first_mse: report.first_mse,
-                            best_mse: report.best_mse,
-                            stop: format!("{:?}", report.reason),
-                            delay_s: report.delay.seconds,
-                            delay_source: format!("{:?}", report.delay.source),
-                            model_version: report.version,
-                        };
-                        r.reports.push((edge.clone(), report));
-                        r.snapshots.push(snapshot);
-                        drop(r);
-                        service.publish_progress(&task_progress);
-                    }
+                    })
                 })
-            })
-            .collect();
-        join_all(workers, "training")
-    })?;
+                .collect();
+            join_all(workers, "training")
+        })?;
+        if queue.left() == 0 || round >= policy.requeues {
+            break;
+        }
+        round += 1;
+        let wait = Duration::from_secs_f64(policy.ready_wait_s);
+        tracing::warn!(
+            "{} tasks left and every edge of the session lost: waiting up to {wait:?} for edges",
+            queue.left()
+        );
+        let live = service.link().wait_for_edges(1, wait);
+        if live.is_empty() {
+            break;
+        }
+        edges = live;
+    }
     let left = queue.left();
     anyhow::ensure!(
         left == 0,
