@@ -100,6 +100,28 @@ pub struct TaskReport {
     pub version: u64,
 }
 
+/// The journal entry that consolidates `outcome` on `task` as memory
+/// version `version` (of the session task `tag`, if any).
+#[must_use]
+pub fn sample_of(
+    task: &Task,
+    outcome: &IlcOutcome,
+    version: u64,
+    tag: Option<SessionTag>,
+) -> Sample {
+    Sample {
+        version,
+        task: task.clone(),
+        theta: outcome.best_theta.clone(),
+        delay: outcome.delay,
+        rollouts: outcome.rollouts() as u64,
+        first_mse: outcome.mse[0],
+        best_mse: outcome.best_mse(),
+        stop: format!("{:?}", outcome.reason),
+        session: tag,
+    }
+}
+
 /// A skill being learnt: its settings and its state (memory and delay
 /// history), durable when it was opened on a memory directory.
 #[derive(Debug)]
@@ -338,17 +360,7 @@ impl Skill {
         tag: Option<SessionTag>,
     ) -> Result<TaskReport, SkillError> {
         let version = self.state.memory.version() + 1;
-        self.commit(Entry::Sample(Sample {
-            version,
-            task: task.clone(),
-            theta: outcome.best_theta.clone(),
-            delay: outcome.delay,
-            rollouts: outcome.rollouts() as u64,
-            first_mse: outcome.mse[0],
-            best_mse: outcome.best_mse(),
-            stop: format!("{:?}", outcome.reason),
-            session: tag,
-        }))?;
+        self.commit(Entry::Sample(sample_of(task, outcome, version, tag)))?;
         Ok(TaskReport {
             task: task.clone(),
             rollouts: outcome.rollouts(),

@@ -18,11 +18,24 @@
 
 use serde_json::{json, Value};
 use skillmem_shared::msg::Progress;
+use skillmem_shared::rollout::RolloutRecord;
 use skillmem_shared::signal::Signal;
 
 /// The signal families of a rollout, each a channel; the last only where
 /// the plant senses pressures.
 pub const SIGNALS: [&str; 5] = ["q_ref", "q", "u_ffwd", "u_fb", "pressure"];
+
+/// A record's signals in the order of [`SIGNALS`] (`None`: no pressures).
+#[must_use]
+pub fn signals_of(record: &RolloutRecord) -> [Option<&Signal>; SIGNALS.len()] {
+    [
+        Some(&record.q_ref),
+        Some(&record.q),
+        Some(&record.u_ffwd),
+        Some(&record.u_fb),
+        record.pressure.as_ref(),
+    ]
+}
 
 /// Topic of the consolidated tasks.
 pub const TASK_TOPIC: &str = "/learner/task";

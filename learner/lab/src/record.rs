@@ -111,13 +111,7 @@ fn write_all(path: &Path, skill: &str, rx: &Receiver<Item>) -> anyhow::Result<Re
                 rollouts += 1;
                 let robot = robot.unwrap_or_else(|| skill.to_string());
                 let mse = record.mse();
-                let signals = [
-                    Some(&record.q_ref),
-                    Some(&record.q),
-                    Some(&record.u_ffwd),
-                    Some(&record.u_fb),
-                    record.pressure.as_ref(),
-                ];
+                let signals = channels::signals_of(&record);
                 let channels = robots.entry(robot.clone()).or_default();
                 for ((channel, name), s) in channels.iter_mut().zip(SIGNALS).zip(signals) {
                     let Some(s) = s else { continue };

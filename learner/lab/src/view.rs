@@ -239,13 +239,7 @@ pub fn run(
                 counts.records += 1;
                 let task = tasks.get(&report.id).cloned().unwrap_or_default();
                 let mse = record.mse();
-                let signals = [
-                    Some(&record.q_ref),
-                    Some(&record.q),
-                    Some(&record.u_ffwd),
-                    Some(&record.u_fb),
-                    record.pressure.as_ref(),
-                ];
+                let signals = channels::signals_of(&record);
                 for (name, s) in SIGNALS.iter().zip(signals) {
                     let Some(s) = s else { continue };
                     let v = channels::signal_json(None, rollout, &task, mse, s);

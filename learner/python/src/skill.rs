@@ -28,10 +28,10 @@ use pyo3::types::PyDict;
 use skillmem_core::delay::DelayMethod;
 use skillmem_core::ilc::IlcGains;
 use skillmem_core::optimize::{IlcConfig, IlcLaw, IlcOutcome};
-use skillmem_core::skill::{Skill as CoreSkill, SkillSpec};
+use skillmem_core::skill::{sample_of, Skill as CoreSkill, SkillSpec};
 use skillmem_core::skill_memory::MemoryConfig;
 use skillmem_core::stop::StopRule;
-use skillmem_core::store::{Entry, Meta, Sample};
+use skillmem_core::store::{Entry, Meta};
 use skillmem_robots::robot::affetto::AffettoRobot;
 use skillmem_robots::robot::arm2::Arm2Robot;
 use skillmem_shared::dmp::{DmpConfig, MapCache, Theta};
@@ -325,17 +325,8 @@ impl Skill {
             .inner
             .finish_task(&task, &out)
             .map_err(|e| err::runtime(&e))?;
-        self.entries.push(Entry::Sample(Sample {
-            version: report.version,
-            task: task.clone(),
-            theta: out.best_theta.clone(),
-            delay: out.delay,
-            rollouts: out.rollouts() as u64,
-            first_mse: out.mse[0],
-            best_mse: out.best_mse(),
-            stop: format!("{:?}", out.reason),
-            session: None,
-        }));
+        self.entries
+            .push(Entry::Sample(sample_of(&task, &out, report.version, None)));
         Ok(Outcome::of(&out, Some(report.version)))
     }
 
