@@ -6,7 +6,7 @@
 #   affetto-sim :50110 ←commands─ proxy :50121 ←─ edge
 #   affetto-sim ─sensors→ proxy :50120 ─→ edge :50100 (--sensor-from the proxy)
 #
-# usage: docs/network/run.sh OUT_DIR 'PROXY_JSON' [SAMPLES] [MODEL]
+# usage: [TRAIN_ARGS=...] docs/network/run.sh OUT_DIR 'PROXY_JSON' [SAMPLES] [MODEL]
 #   PROXY_JSON: the proxy's settings without braces, e.g.
 #   '"loss": 0.05, "dup": 0.05, "blackouts": [[20, 0.3], [45, 0.3]]'
 #   (blackouts: [start s, length s] after the proxy starts)
@@ -27,7 +27,8 @@ SP=$!
 EP=$!
 sleep 1
 start=$(date +%s.%N)
-"$B/skillmem-learner" train --skill affetto --samples "$SAMPLES" --listen tcp/127.0.0.1:7547 > "$D/train.log" 2>&1
+# shellcheck disable=SC2086 # TRAIN_ARGS: more flags of train, e.g. --record DIR
+"$B/skillmem-learner" train --skill affetto --samples "$SAMPLES" ${TRAIN_ARGS:-} --listen tcp/127.0.0.1:7547 > "$D/train.log" 2>&1
 rc=$?
 echo "$(echo "$(date +%s.%N) - $start" | bc) s" >> "$D/train.log"
 echo "exit $rc" >> "$D/train.log"
