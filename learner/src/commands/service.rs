@@ -130,10 +130,13 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = RetryPolicy::default().tries)]
     rollout_tries: u32,
     /// Times a task whose rollouts kept faulting is queued again before it
-    /// is set aside (the session goes on without it, and exits 1 at its end).
+    /// is set aside (the session goes on without it, and exits 1 at its
+    /// end); also the times a session that lost every edge waits for edges
+    /// to come back.
     #[arg(long, default_value_t = RetryPolicy::default().requeues)]
     requeues: u32,
-    /// Longest wait for a faulted edge's plant to be ready again, s.
+    /// Longest wait for a faulted edge's plant to be ready again, and for
+    /// edges to come back after every edge was lost, s.
     #[arg(long, default_value_t = RetryPolicy::default().ready_wait_s)]
     ready_wait_s: f64,
     /// Record every rollout (per edge) and task of the session into
