@@ -60,11 +60,25 @@ pub(crate) struct StatusUpdate {
     pub(crate) link: Option<LinkCounts>,
 }
 
-/// A network plant's link counters, as the status reports them.
+impl StatusUpdate {
+    pub(crate) fn write_to(self, s: &mut EdgeStatus) {
+        s.timing = self.timing;
+        s.rejected = self.rejected;
+        s.records_held = self.records_held;
+        s.records_dropped = self.records_dropped;
+        s.last_fault = self.last_fault;
+        s.model_learner = self.model_learner;
+        if let Some(link) = self.link {
+            link.write_to(s);
+        }
+    }
+}
+
+/// A network plant's link counters (those not in the [`Headline`]), as the
+/// status reports them.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub(crate) struct LinkCounts {
     pub(crate) sensor_packets: u64,
-    pub(crate) wrong_source: u64,
     pub(crate) repeated: u64,
     pub(crate) gaps: u64,
 }
@@ -74,15 +88,13 @@ impl LinkCounts {
         let get = |a: &std::sync::atomic::AtomicU64| a.load(Ordering::Relaxed);
         Self {
             sensor_packets: get(&c.packets),
-            wrong_source: get(&c.wrong_source),
             repeated: get(&c.repeated),
             gaps: get(&c.gaps),
         }
     }
 
-    pub(crate) fn write_to(self, s: &mut EdgeStatus) {
+    fn write_to(self, s: &mut EdgeStatus) {
         s.sensor_packets = self.sensor_packets;
-        s.packets_wrong_source = self.wrong_source;
         s.repeated_packets = self.repeated;
         s.sensor_gaps = self.gaps;
     }

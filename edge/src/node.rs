@@ -270,15 +270,7 @@ pub fn run_robot<R: Robot>(
             let changed = published != Some(now);
             let json = status.lock().ok().and_then(|mut s| {
                 now.write_to(&mut s);
-                s.timing = u.timing;
-                s.rejected = u.rejected;
-                s.records_held = u.records_held;
-                s.records_dropped = u.records_dropped;
-                s.last_fault = u.last_fault;
-                s.model_learner = u.model_learner;
-                if let Some(link) = u.link {
-                    link.write_to(&mut s);
-                }
+                u.write_to(&mut s);
                 // Pushed on change, not for timing alone (that is telemetry).
                 changed.then(|| wire::to_json(&*s).ok()).flatten()
             });

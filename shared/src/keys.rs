@@ -241,20 +241,8 @@ pub fn edge_of_key(key: &str) -> Option<NodeId> {
 /// (`skillmem/<skill>/edge/<edge>/record`); `None` for any other key.
 #[must_use]
 pub fn edge_of_report(key: &str) -> Option<NodeId> {
-    let mut parts = key.split('/');
-    match (
-        parts.next(),
-        parts.next(),
-        parts.next(),
-        parts.next(),
-        parts.next(),
-        parts.next(),
-    ) {
-        (Some(ROOT), Some(_), Some("edge"), Some(edge), Some("record"), None) => {
-            NodeId::new(edge).ok()
-        }
-        _ => None,
-    }
+    let rest = key.splitn(5, '/').nth(4)?;
+    (rest == "record").then(|| edge_of_key(key)).flatten()
 }
 
 #[cfg(test)]

@@ -76,26 +76,26 @@ impl RemoteError {
     /// session.)
     #[must_use]
     pub fn is_edge_unavailable(e: &(dyn std::error::Error + 'static)) -> bool {
-        let mut cur: Option<&(dyn std::error::Error + 'static)> = Some(e);
-        while let Some(err) = cur {
-            if matches!(
-                err.downcast_ref::<Self>(),
-                Some(Self::EdgeLost(_) | Self::Timeout { .. } | Self::NotListening(_))
-            ) {
-                return true;
-            }
-            cur = err.source();
-        }
-        false
+        Self::in_chain(e, |r| {
+            matches!(
+                r,
+                Self::EdgeLost(_) | Self::Timeout { .. } | Self::NotListening(_)
+            )
+        })
     }
 
     /// True if `e` (a runner's error) is a [`RemoteError::Faulted`]: a
     /// rollout worth trying again on the same edge.
     #[must_use]
     pub fn is_plant_fault(e: &(dyn std::error::Error + 'static)) -> bool {
+        Self::in_chain(e, |r| matches!(r, Self::Faulted { .. }))
+    }
+
+    /// True if `e` or one of its causes is a `RemoteError` that `is` holds of.
+    fn in_chain(e: &(dyn std::error::Error + 'static), is: impl Fn(&Self) -> bool) -> bool {
         let mut cur: Option<&(dyn std::error::Error + 'static)> = Some(e);
         while let Some(err) = cur {
-            if matches!(err.downcast_ref::<Self>(), Some(Self::Faulted { .. })) {
+            if err.downcast_ref::<Self>().is_some_and(&is) {
                 return true;
             }
             cur = err.source();
