@@ -77,6 +77,10 @@ pub struct IlcArgs {
     /// Exactly this many rollouts, the stop rule off [default: the skill's stop rule].
     #[arg(long)]
     rollouts: Option<usize>,
+    /// Then play the best θ N more times: DIR/replay.csv and, in ilc.md, how
+    /// much of "the best of rollouts 1–10" the plant's scatter alone gives.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    replay: usize,
     /// Output directory.
     #[arg(long, default_value = "out/ilc")]
     out: PathBuf,
@@ -136,7 +140,8 @@ impl IlcArgs {
             fixed_delay_s: self.delay_ms.map(|ms| ms * 1e-3),
         };
         let outcome = ilc::run(skill, runner.as_mut(), &task, &options)?;
-        let summary = ilc::write(skill, &what, &task, &outcome, &self.out)?;
+        let replays = ilc::replay_best(runner.as_mut(), &task, &outcome, self.replay)?;
+        let summary = ilc::write(skill, &what, &task, &outcome, &replays, &self.out)?;
         println!("{summary}");
         eprintln!("wrote {}", self.out.join("ilc.csv").display());
         Ok(())

@@ -9,7 +9,10 @@
 //!
 //! Outputs in `--out`: `ilc.csv` (`rollout,mse,ratio_to_first`, rollout
 //! from 1, the first with zero feed-forward) and `ilc.md` (best MSE, stop
-//! reason, delay and its source).
+//! reason, delay and its source). With `--replay N`, ILC's best θ is then
+//! played N more times: `replay.csv` (`replay,mse`) and, in `ilc.md`, that
+//! distribution and the share of "the best of rollouts 1–10" that is luck
+//! ([`super::replay`]).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -21,6 +24,8 @@ use crate::optimize::{IlcLaw, IlcOutcome};
 use crate::runner::RolloutRunner;
 use crate::skill::Skill;
 use crate::skills::SkillDef;
+
+use super::replay;
 
 /// What an ILC-alone run changes in the skill's ILC settings.
 #[derive(Clone, Copy, Debug, Default)]
@@ -94,6 +99,23 @@ pub fn run(
     Ok(s.optimize(runner, task)?)
 }
 
+/// The MSE of `n` more rollouts of the outcome's best θ, in order.
+pub fn replay_best(
+    runner: &mut dyn RolloutRunner,
+    task: &Task,
+    outcome: &IlcOutcome,
+    n: usize,
+) -> anyhow::Result<Vec<f64>> {
+    (0..n)
+        .map(|i| {
+            runner
+                .rollout(task, &outcome.best_theta)
+                .map(|r| r.mse())
+                .with_context(|| format!("replay {} of the best θ failed", i + 1))
+        })
+        .collect()
+}
+
 /// The best MSE among rollouts `1..=k` (1-based; all of them when `k` is
 /// larger than the count).
 #[must_use]
@@ -106,12 +128,14 @@ pub fn best_of_first(outcome: &IlcOutcome, k: usize) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// Writes `ilc.csv` and `ilc.md` into `dir`; returns the markdown.
+/// Writes `ilc.csv` and `ilc.md` (and `replay.csv` when `replays` is not
+/// empty) into `dir`; returns the markdown.
 pub fn write(
     skill: &SkillDef,
     what: &str,
     task: &Task,
     outcome: &IlcOutcome,
+    replays: &[f64],
     dir: &Path,
 ) -> anyhow::Result<String> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -143,6 +167,29 @@ pub fn write(
         best_of_first(outcome, 10),
         best_of_first(outcome, 10) / best
     )?;
+    if !replays.is_empty() {
+        let mut csv = String::from("replay,mse\n");
+        for (i, m) in replays.iter().enumerate() {
+            writeln!(csv, "{},{:e}", i + 1, m)?;
+        }
+        let path = dir.join("replay.csv");
+        std::fs::write(&path, csv).with_context(|| format!("cannot write {}", path.display()))?;
+        let [mean, median, least, most] = replay::summary(replays);
+        let (b10, b50) = (
+            replay::expected_best_of(replays, 10),
+            replay::expected_best_of(replays, n.max(10)),
+        );
+        writeln!(
+            s,
+            "\n## The best θ played {} more times\n\n* MSE: mean {mean:.4e} ({:.2} × the best), median {median:.4e}, least {least:.4e}, largest {most:.4e}\n* the least of 10 draws from these, on average: {b10:.4e}; of {}: {b50:.4e}; ratio {:.2}\n* P(least of 10 ≤ 1.25 × least of {}) = {:.2}\n\nAn ILC converged on its first rollout would show \"the best of rollouts 1–10 / the best of all\" distributed so: luck of the plant's scatter, not the law.",
+            replays.len(),
+            mean / best,
+            n.max(10),
+            b10 / b50,
+            n.max(10),
+            replay::prob_best_within(replays, 10, n.max(10), 1.25)
+        )?;
+    }
     let path = dir.join("ilc.md");
     std::fs::write(&path, &s).with_context(|| format!("cannot write {}", path.display()))?;
     Ok(s)

@@ -10,6 +10,7 @@
 //! * [`memory_cv`] — the memory's representation chosen by cross-validation on converged samples;
 //! * [`plant`] — how hard a plant is: feedback-only MSE, rollout-to-rollout scatter, oscillation and probe delay on the test set;
 //! * [`paths`] — the protocol of the path figures (fig5, fig8ck), for any robot;
+//! * [`replay`] — the replay distribution of one θ and the expected least of k draws from it;
 //! * [`pool`] — independent jobs on a few threads, results in order;
 //! * [`local`] — the in-process runner: the one place where the learner runs
 //!   robot models itself (through `skillmem-robots`: plants, controllers and
@@ -29,6 +30,7 @@ pub mod memory_cv;
 pub mod paths;
 pub mod plant;
 pub mod pool;
+pub mod replay;
 
 use skillmem_shared::task::Task;
 
