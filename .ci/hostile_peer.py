@@ -38,7 +38,7 @@ EXE, WORK = sys.argv[1], sys.argv[2]
 PORT = int(sys.argv[3]) if len(sys.argv) > 3 else 17960
 SKILL, EDGE, LEARNER = "arm2", "edge-1", "learner-1"
 ROOT = f"skillmem/{SKILL}"
-WIRE_VERSION = 8
+WIRE_VERSION = 9
 KIND = {"command": 1, "report": 2, "model": 3, "exec": 4, "predict": 5}
 
 

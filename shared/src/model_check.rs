@@ -182,9 +182,10 @@ impl ElmModel {
             return shape(format!("{hidden} hidden units outside 1..={MAX_HIDDEN}"));
         }
         let outputs = self.dof * self.per_dof;
-        if self.beta.len() != hidden * outputs {
+        let rows = input.features();
+        if self.beta.len() != rows * outputs {
             return shape(format!(
-                "β has {} values, {hidden} × {outputs} expected",
+                "β has {} values, {rows} × {outputs} expected",
                 self.beta.len()
             ));
         }

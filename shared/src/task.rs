@@ -12,7 +12,14 @@
 //! `1 − 2 (1/τᵢ − 1/highᵢ) / (1/lowᵢ − 1/highᵢ)` (both −1 at the low bound):
 //! the feed-forward a duration T needs goes with powers of 1/T (velocity,
 //! acceleration), which a sigmoid of ln T alone bends poorly into
-//! (`docs/memory.md`). [`TaskSpace::input_dim`] counts the inputs.
+//! (`docs/memory.md`). Or an axis may be a *factor* ([`AxisScale::Factor`]):
+//! it does not enter the hidden units at all but multiplies a second copy of
+//! them by its position `ℓᵢ = (τᵢ − lowᵢ)/(highᵢ − lowᵢ) ∈ [0, 1]`, so the
+//! memory is affine in that axis, `θ = a(τ') + ℓᵢ · b(τ')` (`crate::model`):
+//! an arm's inverse dynamics are linear in its tip load. For distances
+//! between tasks (the floor rule's neighbours) a factor counts as a linear
+//! input. [`TaskSpace::input_dim`] counts the inputs,
+//! [`TaskSpace::hidden_dim`] those the hidden units see.
 //! The scale is the memory's representation, not the task's: two spaces
 //! with the same axes and bounds hold the same tasks
 //! ([`TaskSpace::same_axes`]).
@@ -45,6 +52,9 @@ pub enum AxisScale {
     Log,
     /// Two inputs: linear in the logarithm and in the reciprocal (bounds > 0).
     LogReciprocal,
+    /// Not an input of the hidden units: a factor on a second copy of them
+    /// (module doc). Any bounds.
+    Factor,
 }
 
 impl std::str::FromStr for AxisScale {
@@ -54,8 +64,9 @@ impl std::str::FromStr for AxisScale {
             "linear" => Ok(AxisScale::Linear),
             "log" => Ok(AxisScale::Log),
             "log-reciprocal" => Ok(AxisScale::LogReciprocal),
+            "factor" => Ok(AxisScale::Factor),
             _ => Err(format!(
-                "`{s}`: an axis scale is linear, log or log-reciprocal"
+                "`{s}`: an axis scale is linear, log, log-reciprocal or factor"
             )),
         }
     }
@@ -66,9 +77,15 @@ impl AxisScale {
     #[must_use]
     pub fn inputs(self) -> usize {
         match self {
-            AxisScale::Linear | AxisScale::Log => 1,
+            AxisScale::Linear | AxisScale::Log | AxisScale::Factor => 1,
             AxisScale::LogReciprocal => 2,
         }
+    }
+
+    /// Whether the axis needs positive bounds (a logarithm or reciprocal).
+    #[must_use]
+    pub fn needs_positive(self) -> bool {
+        matches!(self, AxisScale::Log | AxisScale::LogReciprocal)
     }
 }
 
@@ -158,7 +175,7 @@ impl TaskSpace {
     pub fn new(axes: Vec<TaskAxis>) -> Result<Self, TaskError> {
         for a in &axes {
             // Written so that NaN bounds fail too.
-            let log_ok = a.scale == AxisScale::Linear || a.low > 0.0;
+            let log_ok = !a.scale.needs_positive() || a.low > 0.0;
             if !(a.low.is_finite() && a.high.is_finite() && a.high > a.low && log_ok) {
                 return Err(TaskError::BadAxis {
                     name: a.name.clone(),
@@ -241,6 +258,45 @@ impl TaskSpace {
         Ok(())
     }
 
+    /// Number of inputs of the hidden units: [`TaskSpace::input_dim`]
+    /// without the factors.
+    #[must_use]
+    pub fn hidden_dim(&self) -> usize {
+        self.axes
+            .iter()
+            .filter(|a| a.scale != AxisScale::Factor)
+            .map(|a| a.scale.inputs())
+            .sum()
+    }
+
+    /// Number of factor axes ([`AxisScale::Factor`]).
+    #[must_use]
+    pub fn factor_count(&self) -> usize {
+        self.axes
+            .iter()
+            .filter(|a| a.scale == AxisScale::Factor)
+            .count()
+    }
+
+    /// τ as the memory's input layer takes it: the hidden units' inputs
+    /// (as [`TaskSpace::scale`], without the factors) and each factor's
+    /// position `ℓ ∈ [0, 1]` in its bounds, in axis order.
+    pub fn split(&self, task: &Task) -> Result<(Vec<f64>, Vec<f64>), TaskError> {
+        let x = self.scale(task)?;
+        let (mut inputs, mut factors) = (Vec::with_capacity(x.len()), Vec::new());
+        let mut at = 0;
+        for a in &self.axes {
+            let n = a.scale.inputs();
+            if a.scale == AxisScale::Factor {
+                factors.push(0.5 * (x[at] + 1.0));
+            } else {
+                inputs.extend_from_slice(&x[at..at + n]);
+            }
+            at += n;
+        }
+        Ok((inputs, factors))
+    }
+
     /// τ scaled into [−1, 1] by the declared bounds, one value per input
     /// ([`TaskSpace::input_dim`]; validated first).
     pub fn scale(&self, task: &Task) -> Result<Vec<f64>, TaskError> {
@@ -248,7 +304,7 @@ impl TaskSpace {
         let mut x = Vec::with_capacity(self.input_dim());
         for (a, &v) in self.axes.iter().zip(&task.0) {
             match a.scale {
-                AxisScale::Linear => x.push(a.linear_input(v)),
+                AxisScale::Linear | AxisScale::Factor => x.push(a.linear_input(v)),
                 AxisScale::Log => x.push(a.log_input(v)),
                 AxisScale::LogReciprocal => {
                     x.push(a.log_input(v));
@@ -356,5 +412,30 @@ mod tests {
             lin.with_scale("shape", AxisScale::LogReciprocal).is_err(),
             "1/0"
         );
+    }
+
+    #[test]
+    fn a_factor_leaves_the_hidden_inputs_and_gives_its_place_in_its_bounds() {
+        let lin =
+            TaskSpace::from_bounds(&[("shape", 0.0, 1.0), ("load_kg", 0.0, 2.0)]).expect("valid");
+        let f = lin
+            .with_scale("load_kg", AxisScale::Factor)
+            .expect("any bounds");
+        assert_eq!((f.input_dim(), f.hidden_dim(), f.factor_count()), (2, 1, 1));
+        assert_eq!((lin.hidden_dim(), lin.factor_count()), (2, 0));
+        // scale() keeps the factor as a linear input (for distances).
+        assert_eq!(
+            f.scale(&Task(vec![0.25, 1.5])).expect("in"),
+            lin.scale(&Task(vec![0.25, 1.5])).expect("in")
+        );
+        let (x, l) = f.split(&Task(vec![0.25, 1.5])).expect("in bounds");
+        assert!((x[0] + 0.5).abs() < 1e-12 && x.len() == 1, "{x:?}");
+        assert!((l[0] - 0.75).abs() < 1e-12 && l.len() == 1, "{l:?}");
+        assert!(f.split(&Task(vec![0.25, 2.5])).is_err(), "out of bounds");
+        assert!(f.same_axes(&lin) && f.linear() == lin);
+        assert_eq!("factor".parse::<AxisScale>(), Ok(AxisScale::Factor));
+        // A factor needs no positive bounds.
+        let signed = TaskSpace::from_bounds(&[("x", -1.0, 1.0)]).expect("valid");
+        assert!(signed.with_scale("x", AxisScale::Factor).is_ok());
     }
 }

@@ -23,8 +23,9 @@ use crate::msg::{ExecRequest, LoopTiming, PredictRequest, RolloutCommand, Rollou
 /// carry homing and the plant's delay; 3: rollout records carry chamber
 /// pressures; 4: models carry their learner and its session; 5: task axes
 /// carry their scale, linear or log; 6: or log-reciprocal, two inputs; 7:
-/// models carry the memory's lead).
-pub const WIRE_VERSION: u8 = 8;
+/// models carry the memory's lead; 8: a report may say the plant faulted;
+/// 9: an axis may be a factor, and a model's β then has (1 + F)·H rows).
+pub const WIRE_VERSION: u8 = 9;
 const MAGIC: [u8; 2] = *b"SK";
 const HEADER: usize = 4;
 
@@ -174,10 +175,10 @@ mod tests {
         })
         .expect("encodes");
         let mut v = good.clone();
-        v[2] = 9;
+        v[2] = WIRE_VERSION + 1;
         assert!(matches!(
             decode::<ExecRequest>(&v),
-            Err(WireError::Version { got: 9 })
+            Err(WireError::Version { got }) if got == WIRE_VERSION + 1
         ));
         assert!(matches!(
             decode::<PredictRequest>(&good),

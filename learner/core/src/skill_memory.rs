@@ -90,15 +90,16 @@ impl SkillMemory {
         if let Some(lead) = &config.lead {
             lead.check().map_err(MemoryError::Lead)?;
         }
+        let input = ElmInput::new(space, config.hidden, config.seed);
         Ok(Self {
             dmp: dmp.clone(),
             readout: Oselm::new(
-                config.hidden,
+                input.features(),
                 dof * per_dof,
                 config.ridge,
                 config.forgetting,
             )?,
-            input: ElmInput::new(space, config.hidden, config.seed),
+            input,
             skill: skill.to_string(),
             config,
             dof,

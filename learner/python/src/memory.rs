@@ -130,11 +130,12 @@ impl Memory {
         self.state.memory.samples()
     }
 
-    /// The readout β, H × N (N = DOF × (K + 2)), for comparisons.
+    /// The readout β, R × N (R the features: H, or 2H with a factor axis;
+    /// N = DOF × (K + 2)), for comparisons.
     #[getter]
     fn beta<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let m = self.state.memory.snapshot();
-        let h = m.input.hidden();
+        let h = m.input.features();
         let n = m.beta.len() / h.max(1);
         numpy::ndarray::Array2::from_shape_fn((h, n), |(i, k)| m.beta[k * h + i]).into_pyarray(py)
     }

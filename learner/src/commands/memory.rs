@@ -16,9 +16,9 @@ use super::ilc::LawArg;
 /// Converges (ILC from zero, the oracle's settings) every training task a
 /// bootstrap figure draws for the given seeds, and the test set; caches them
 /// in DIR/dataset.json; fits every candidate memory (the grid of --input ×
-/// --hidden × --ridge × --weight-scale × --centre × --align) on each seed and
+/// --hidden × --ridge × --weight-scale × --centre × --align × --load-product) on each seed and
 /// repetition's samples and plays its prediction on the test set. Writes
-/// DIR/memory.csv (input,hidden,ridge,weight_scale,centre,align,set,test_mse,
+/// DIR/memory.csv (input,hidden,ridge,weight_scale,centre,align,load_product,set,test_mse,
 /// oracle_mse,zero_ffwd_mse) and DIR/memory.md (candidates by score). Run it
 /// on tuning seeds only.
 #[derive(clap::Args, Clone, Debug)]
@@ -68,6 +68,11 @@ pub struct MemoryArgs {
     /// prediction advanced; `shared/src/dmp/lead.rs`): false, true, or both.
     #[arg(long, value_delimiter = ',', default_value = "false")]
     align: Vec<bool>,
+    /// arm2: θ bilinear in the load, θ = a(s) + ℓ·b(s) (features [h(s),
+    /// ℓ·h(s)], ℓ the load in [0, 1] of its range): false (the paper's),
+    /// true, or both. No effect on a skill without a load.
+    #[arg(long, value_delimiter = ',', default_value = "false")]
+    load_product: Vec<bool>,
     /// The delay --align shifts by, ms [default: the skill's delay probe on
     /// its probe task; arm2 has none: give it].
     #[arg(long)]
@@ -128,14 +133,17 @@ impl MemoryArgs {
                     for &weight_scale in &self.weight_scale {
                         for &centre in &self.centre {
                             for &align in &self.align {
-                                candidates.push(Candidate {
-                                    input,
-                                    hidden,
-                                    ridge,
-                                    weight_scale,
-                                    centre,
-                                    align,
-                                });
+                                for &load_product in &self.load_product {
+                                    candidates.push(Candidate {
+                                        input,
+                                        hidden,
+                                        ridge,
+                                        weight_scale,
+                                        centre,
+                                        align,
+                                        load_product,
+                                    });
+                                }
                             }
                         }
                     }

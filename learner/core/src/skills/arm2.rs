@@ -14,7 +14,14 @@
 //! without 3 % progress, or at 50 (before issue 15: 3 rollouts without 1 %,
 //! no floor rule — `--legacy-stop`; chosen on fig7 seeds 1, 2, 3, 4, 7:
 //! ~1.2 rollouts fewer per late task, n = 10 unchanged, converged MSEs
-//! within 3 %, `docs/ilc.md`); skill memory H = 50, λ = 1e-3, μ = 1.
+//! within 3 %, `docs/ilc.md`); skill memory H = 50, λ = 1e-3, μ = 1, the
+//! shape the hidden units' only input and the load a factor
+//! ([`AxisScale::Factor`]): `θ = a(s) + ℓ·b(s)`, ℓ the load in [0, 1] of its
+//! range, since the arm's inverse dynamics are linear in its tip mass
+//! (chosen by `experiment memory` on the tuning seeds: 1.56 × the oracle
+//! at 10 converged samples against 2.04–2.07 × for every memory with the
+//! load as an input, `docs/memory.md`; the paper's memory, the load an
+//! input, is `--linear-input`).
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -22,7 +29,7 @@ use skillmem_robots::kind::PlantKind;
 use skillmem_robots::robot::arm2::Arm2Robot;
 use skillmem_robots::robot::shapes::ShapeFamily;
 use skillmem_shared::dmp::{DmpConfig, Lead};
-use skillmem_shared::task::Task;
+use skillmem_shared::task::{AxisScale, Task};
 
 use super::SkillDef;
 use crate::delay::DelayMethod;
@@ -46,7 +53,10 @@ pub fn arm2_spec(seed: u64) -> SkillSpec {
     SkillSpec {
         name: "arm2".into(),
         dof: 2,
-        space: Arm2Robot::task_space(),
+        // θ affine in the load (module doc).
+        space: Arm2Robot::task_space()
+            .with_scale("load_kg", AxisScale::Factor)
+            .unwrap_or_else(|e| unreachable!("arm2 has a load axis: {e}")),
         dmp: DmpConfig {
             k_s: 400.0,
             ..DmpConfig::default()

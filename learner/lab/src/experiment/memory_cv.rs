@@ -267,11 +267,23 @@ pub struct Candidate {
     /// θ fitted in the reference's time ([`Lead`]): each sample's θ* delayed
     /// by the lead before the fit, each prediction advanced.
     pub align: bool,
+    /// θ bilinear in the load: the H hidden units see the other axes only,
+    /// and the features are `[h, ℓ·h]` with `ℓ = (m − m_lo)/(m_hi − m_lo)`
+    /// (2H of them), so `θ = a(s) + ℓ·b(s)`: the arm's inverse dynamics are
+    /// linear in its tip mass. No effect on a skill without a `load_kg` axis.
+    pub load_product: bool,
 }
 
 impl Candidate {
     fn features(&self, space: &TaskSpace, seed: u64) -> impl Fn(&Task) -> Vec<f64> {
-        let axes: Vec<TaskAxis> = space.axes().to_vec();
+        let all: Vec<TaskAxis> = space.axes().to_vec();
+        let load = all
+            .iter()
+            .position(|a| a.name == "load_kg")
+            .filter(|_| self.load_product);
+        let load_axis = load.map(|i| (i, all[i].clone()));
+        let keep: Vec<usize> = (0..all.len()).filter(|&i| Some(i) != load).collect();
+        let axes: Vec<TaskAxis> = keep.iter().map(|&i| all[i].clone()).collect();
         let is_duration: Vec<bool> = axes.iter().map(|a| a.name == "duration_s").collect();
         let extra = match self.input {
             DurationFeature::LogReciprocal => 1,
@@ -289,7 +301,8 @@ impl Candidate {
         let input = self.input;
         move |task: &Task| {
             let mut x = Vec::with_capacity(m);
-            for ((a, &v), &duration) in axes.iter().zip(&task.0).zip(&is_duration) {
+            let values = keep.iter().map(|&i| task.0[i]);
+            for ((a, v), &duration) in axes.iter().zip(values).zip(&is_duration) {
                 if !duration {
                     x.push(a.linear_input(v));
                     continue;
@@ -309,7 +322,7 @@ impl Candidate {
                     }
                 }
             }
-            (0..b.len())
+            let h: Vec<f64> = (0..b.len())
                 .map(|j| {
                     let a: f64 = w[j * m..(j + 1) * m]
                         .iter()
@@ -319,7 +332,25 @@ impl Candidate {
                         + b[j];
                     1.0 / (1.0 + (-a).exp())
                 })
-                .collect()
+                .collect();
+            match &load_axis {
+                Some((i, a)) => {
+                    let l = (task.0[*i] - a.low) / (a.high - a.low);
+                    h.iter().copied().chain(h.iter().map(|v| l * v)).collect()
+                }
+                None => h,
+            }
+        }
+    }
+
+    /// How many features [`Candidate::features`] gives: H, or 2H with the
+    /// load product on a skill with a load axis.
+    fn feature_count(&self, space: &TaskSpace) -> usize {
+        let load = space.axes().iter().any(|a| a.name == "load_kg");
+        if self.load_product && load {
+            2 * self.hidden
+        } else {
+            self.hidden
         }
     }
 
@@ -335,7 +366,7 @@ impl Candidate {
         let (dof, per) = (first.theta.dof(), first.theta.per_dof());
         let out = dof * per;
         let phi = self.features(space, seed);
-        let h = self.hidden;
+        let h = self.feature_count(space);
         let hm = DMatrix::from_fn(train.len(), h, |_, _| 0.0);
         let mut hm = hm;
         for (i, c) in train.iter().enumerate() {
@@ -488,10 +519,10 @@ pub fn score(
 fn candidate_cols(c: Option<&Candidate>) -> String {
     match c {
         Some(c) => format!(
-            "{},{},{:e},{},{},{}",
-            c.input, c.hidden, c.ridge, c.weight_scale, c.centre, c.align
+            "{},{},{:e},{},{},{},{}",
+            c.input, c.hidden, c.ridge, c.weight_scale, c.centre, c.align, c.load_product
         ),
-        None => "nearest,,,,,".into(),
+        None => "nearest,,,,,,".into(),
     }
 }
 
@@ -527,7 +558,7 @@ pub fn write(
     let oracle = data.oracle_mse();
     let zero = data.zero_mse();
     let mut csv = String::from(
-        "input,hidden,ridge,weight_scale,centre,align,set,test_mse,oracle_mse,zero_ffwd_mse\n",
+        "input,hidden,ridge,weight_scale,centre,align,load_product,set,test_mse,oracle_mse,zero_ffwd_mse\n",
     );
     for s in scores {
         writeln!(
@@ -578,7 +609,7 @@ pub fn write(
          (the oracle's MSE is the best of its rollouts).\n\n\
          Score: the mean over the sets of the test MSE of a memory fitted on the set's samples, \
          over the oracle; `pooled`: fitted on all {} samples at once.\n\n\
-         | input | H | λ | a | centred | aligned | / oracle | / zero | pooled / oracle |\n|---|---|---|---|---|---|---|---|---|\n",
+         | input | H | λ | a | centred | aligned | load product | / oracle | / zero | pooled / oracle |\n|---|---|---|---|---|---|---|---|---|---|\n",
         k.skill,
         k.plant,
         k.seeds,
@@ -597,13 +628,14 @@ pub fn write(
         let cols: Vec<&str> = key.split(',').collect();
         writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {:.2} | {:.4} | {:.2} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.4} | {:.2} |",
             cols[0],
             cols.get(1).unwrap_or(&""),
             cols.get(2).unwrap_or(&""),
             cols.get(3).unwrap_or(&""),
             cols.get(4).unwrap_or(&""),
             cols.get(5).unwrap_or(&""),
+            cols.get(6).unwrap_or(&""),
             sets / oracle,
             sets / zero,
             pooled / oracle
@@ -685,6 +717,7 @@ mod tests {
             weight_scale: 1.0,
             centre: false,
             align: false,
+            load_product: false,
         };
         let test = (crate::skills::affetto::AFFETTO.test_set)();
         let train: Vec<&Converged> = samples.iter().collect();
@@ -705,6 +738,61 @@ mod tests {
         };
         let other = log
             .fit_predict(&spec.space, 42, &train, &test)
+            .expect("fits");
+        assert!(other[0] != got[0]);
+    }
+
+    /// The same for arm2's memory, affine in the load: the load-product
+    /// candidate is the skill memory (and the plain one is not).
+    #[test]
+    fn the_load_product_candidate_is_arm2s_memory() {
+        let spec = crate::skills::arm2::arm2_spec(5);
+        let per = spec.dmp.params_per_dof();
+        let mut memory =
+            SkillMemory::new(spec.memory, "arm2", spec.space.clone(), spec.dof, &spec.dmp)
+                .expect("valid");
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut samples = Vec::new();
+        for _ in 0..9 {
+            let task = (crate::skills::arm2::ARM2.sample)(&mut rng);
+            let values = (0..spec.dof * per)
+                .map(|_| rng.random_range(-20.0..20.0))
+                .collect();
+            let theta = Theta::from_values(spec.dof, per, values).expect("shape");
+            memory.consolidate(&task, &theta).expect("in space");
+            samples.push(Converged {
+                task,
+                theta,
+                mse: 0.0,
+            });
+        }
+        let candidate = Candidate {
+            input: DurationFeature::Linear,
+            hidden: spec.memory.hidden,
+            ridge: spec.memory.ridge,
+            weight_scale: 1.0,
+            centre: false,
+            align: false,
+            load_product: true,
+        };
+        let test = (crate::skills::arm2::ARM2.test_set)();
+        let train: Vec<&Converged> = samples.iter().collect();
+        let got = candidate
+            .fit_predict(&spec.space, 5, &train, &test)
+            .expect("fits");
+        for (task, theta) in test.iter().zip(&got) {
+            let want = memory.predict(task).expect("in space");
+            let scale = want.values().iter().fold(1.0_f64, |m, v| m.max(v.abs()));
+            for (g, w) in theta.values().iter().zip(want.values()) {
+                assert!((g - w).abs() <= 1e-6 * scale, "{g} vs {w} at {:?}", task.0);
+            }
+        }
+        let plain = Candidate {
+            load_product: false,
+            ..candidate
+        };
+        let other = plain
+            .fit_predict(&spec.space, 5, &train, &test)
             .expect("fits");
         assert!(other[0] != got[0]);
     }
