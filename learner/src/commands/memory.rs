@@ -16,9 +16,9 @@ use super::ilc::LawArg;
 /// Converges (ILC from zero, the oracle's settings) every training task a
 /// bootstrap figure draws for the given seeds, and the test set; caches them
 /// in DIR/dataset.json; fits every candidate memory (the grid of --input ×
-/// --hidden × --ridge × --weight-scale × --centre × --align × --load-product) on each seed and
+/// --hidden × --ridge × --weight-scale × --centre × --align × --factor) on each seed and
 /// repetition's samples and plays its prediction on the test set. Writes
-/// DIR/memory.csv (input,hidden,ridge,weight_scale,centre,align,load_product,set,test_mse,
+/// DIR/memory.csv (input,hidden,ridge,weight_scale,centre,align,factor,set,test_mse,
 /// oracle_mse,zero_ffwd_mse) and DIR/memory.md (candidates by score). Run it
 /// on tuning seeds only.
 #[derive(clap::Args, Clone, Debug)]
@@ -68,11 +68,12 @@ pub struct MemoryArgs {
     /// prediction advanced; `shared/src/dmp/lead.rs`): false, true, or both.
     #[arg(long, value_delimiter = ',', default_value = "false")]
     align: Vec<bool>,
-    /// arm2: θ bilinear in the load, θ = a(s) + ℓ·b(s) (features [h(s),
-    /// ℓ·h(s)], ℓ the load in [0, 1] of its range): false (the paper's),
-    /// true, or both. No effect on a skill without a load.
-    #[arg(long, value_delimiter = ',', default_value = "false")]
-    load_product: Vec<bool>,
+    /// The axes to try as a factor of the memory (θ affine in it: features
+    /// [h, ℓ·h], the hidden units seeing the other axes, ℓ the axis in [0, 1]
+    /// of its bounds): none (the paper's), load_kg (arm2's default), shape,
+    /// duration_s; a skill without that axis runs it as none.
+    #[arg(long, value_delimiter = ',', default_value = "none", value_parser = parse_factor)]
+    factor: Vec<Option<&'static str>>,
     /// The delay --align shifts by, ms [default: the skill's delay probe on
     /// its probe task; arm2 has none: give it].
     #[arg(long)]
@@ -133,7 +134,7 @@ impl MemoryArgs {
                     for &weight_scale in &self.weight_scale {
                         for &centre in &self.centre {
                             for &align in &self.align {
-                                for &load_product in &self.load_product {
+                                for &factor in &self.factor {
                                     candidates.push(Candidate {
                                         input,
                                         hidden,
@@ -141,7 +142,7 @@ impl MemoryArgs {
                                         weight_scale,
                                         centre,
                                         align,
-                                        load_product,
+                                        factor,
                                     });
                                 }
                             }
@@ -189,5 +190,18 @@ impl MemoryArgs {
         let md = memory_cv::write(&data, &scores, replayed, &self.out)?;
         println!("{md}");
         Ok(())
+    }
+}
+
+/// `--factor`'s values: an axis name the skills have, or none.
+fn parse_factor(s: &str) -> Result<Option<&'static str>, String> {
+    match s {
+        "none" => Ok(None),
+        "load_kg" => Ok(Some("load_kg")),
+        "shape" => Ok(Some("shape")),
+        "duration_s" => Ok(Some("duration_s")),
+        _ => Err(format!(
+            "`{s}`: a factor is none, load_kg, shape or duration_s"
+        )),
     }
 }

@@ -267,11 +267,12 @@ pub struct Candidate {
     /// θ fitted in the reference's time ([`Lead`]): each sample's θ* delayed
     /// by the lead before the fit, each prediction advanced.
     pub align: bool,
-    /// θ bilinear in the load: the H hidden units see the other axes only,
-    /// and the features are `[h, ℓ·h]` with `ℓ = (m − m_lo)/(m_hi − m_lo)`
-    /// (2H of them), so `θ = a(s) + ℓ·b(s)`: the arm's inverse dynamics are
-    /// linear in its tip mass. No effect on a skill without a `load_kg` axis.
-    pub load_product: bool,
+    /// An axis taken as a factor ([`AxisScale::Factor`]): the H hidden
+    /// units see the other axes only, and the features are `[h, ℓ·h]` with
+    /// ℓ the axis's place in its bounds (2H of them), so θ is affine in it
+    /// (arm2's load: the arm's inverse dynamics are linear in its tip mass).
+    /// No effect when the skill has no such axis.
+    pub factor: Option<&'static str>,
 }
 
 impl Candidate {
@@ -279,8 +280,7 @@ impl Candidate {
         let all: Vec<TaskAxis> = space.axes().to_vec();
         let load = all
             .iter()
-            .position(|a| a.name == "load_kg")
-            .filter(|_| self.load_product);
+            .position(|a| Some(a.name.as_str()) == self.factor);
         let load_axis = load.map(|i| (i, all[i].clone()));
         let keep: Vec<usize> = (0..all.len()).filter(|&i| Some(i) != load).collect();
         let axes: Vec<TaskAxis> = keep.iter().map(|&i| all[i].clone()).collect();
@@ -343,11 +343,14 @@ impl Candidate {
         }
     }
 
-    /// How many features [`Candidate::features`] gives: H, or 2H with the
-    /// load product on a skill with a load axis.
+    /// How many features [`Candidate::features`] gives: H, or 2H with a
+    /// factor axis the skill has.
     fn feature_count(&self, space: &TaskSpace) -> usize {
-        let load = space.axes().iter().any(|a| a.name == "load_kg");
-        if self.load_product && load {
+        let factor = space
+            .axes()
+            .iter()
+            .any(|a| Some(a.name.as_str()) == self.factor);
+        if factor {
             2 * self.hidden
         } else {
             self.hidden
@@ -520,7 +523,13 @@ fn candidate_cols(c: Option<&Candidate>) -> String {
     match c {
         Some(c) => format!(
             "{},{},{:e},{},{},{},{}",
-            c.input, c.hidden, c.ridge, c.weight_scale, c.centre, c.align, c.load_product
+            c.input,
+            c.hidden,
+            c.ridge,
+            c.weight_scale,
+            c.centre,
+            c.align,
+            c.factor.unwrap_or("none")
         ),
         None => "nearest,,,,,,".into(),
     }
@@ -558,7 +567,7 @@ pub fn write(
     let oracle = data.oracle_mse();
     let zero = data.zero_mse();
     let mut csv = String::from(
-        "input,hidden,ridge,weight_scale,centre,align,load_product,set,test_mse,oracle_mse,zero_ffwd_mse\n",
+        "input,hidden,ridge,weight_scale,centre,align,factor,set,test_mse,oracle_mse,zero_ffwd_mse\n",
     );
     for s in scores {
         writeln!(
@@ -609,7 +618,7 @@ pub fn write(
          (the oracle's MSE is the best of its rollouts).\n\n\
          Score: the mean over the sets of the test MSE of a memory fitted on the set's samples, \
          over the oracle; `pooled`: fitted on all {} samples at once.\n\n\
-         | input | H | λ | a | centred | aligned | load product | / oracle | / zero | pooled / oracle |\n|---|---|---|---|---|---|---|---|---|---|\n",
+         | input | H | λ | a | centred | aligned | factor | / oracle | / zero | pooled / oracle |\n|---|---|---|---|---|---|---|---|---|---|\n",
         k.skill,
         k.plant,
         k.seeds,
@@ -717,7 +726,7 @@ mod tests {
             weight_scale: 1.0,
             centre: false,
             align: false,
-            load_product: false,
+            factor: None,
         };
         let test = (crate::skills::affetto::AFFETTO.test_set)();
         let train: Vec<&Converged> = samples.iter().collect();
@@ -742,10 +751,10 @@ mod tests {
         assert!(other[0] != got[0]);
     }
 
-    /// The same for arm2's memory, affine in the load: the load-product
-    /// candidate is the skill memory (and the plain one is not).
+    /// The same for arm2's memory, affine in the load: the candidate with
+    /// the load a factor is the skill memory (and the plain one is not).
     #[test]
-    fn the_load_product_candidate_is_arm2s_memory() {
+    fn the_load_factor_candidate_is_arm2s_memory() {
         let spec = crate::skills::arm2::arm2_spec(5);
         let per = spec.dmp.params_per_dof();
         let mut memory =
@@ -773,7 +782,7 @@ mod tests {
             weight_scale: 1.0,
             centre: false,
             align: false,
-            load_product: true,
+            factor: Some("load_kg"),
         };
         let test = (crate::skills::arm2::ARM2.test_set)();
         let train: Vec<&Converged> = samples.iter().collect();
@@ -788,7 +797,7 @@ mod tests {
             }
         }
         let plain = Candidate {
-            load_product: false,
+            factor: None,
             ..candidate
         };
         let other = plain
