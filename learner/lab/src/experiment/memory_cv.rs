@@ -688,13 +688,63 @@ mod tests {
     use crate::skill_memory::{MemoryConfig, SkillMemory};
     use crate::skills::affetto::affetto_spec;
 
+    /// `memory` trained on `n` random tasks of `skill` with random θ; the
+    /// samples it learnt.
+    fn train_randomly(
+        memory: &mut SkillMemory,
+        skill: &crate::skills::SkillDef,
+        n: usize,
+        seed: u64,
+    ) -> Vec<Converged> {
+        let (dof, per) = (memory.dof(), memory.per_dof());
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        (0..n)
+            .map(|_| {
+                let task = (skill.sample)(&mut rng);
+                let values = (0..dof * per)
+                    .map(|_| rng.random_range(-50.0..50.0))
+                    .collect();
+                let theta = Theta::from_values(dof, per, values).expect("shape");
+                memory.consolidate(&task, &theta).expect("in space");
+                Converged {
+                    task,
+                    theta,
+                    mse: 0.0,
+                }
+            })
+            .collect()
+    }
+
+    /// `candidate` fitted on `samples` predicts what `memory` learnt from
+    /// them on the skill's test set; returns the predictions.
+    fn assert_candidate_is_memory(
+        candidate: &Candidate,
+        memory: &SkillMemory,
+        skill: &crate::skills::SkillDef,
+        samples: &[Converged],
+        seed: u64,
+    ) -> Vec<Theta> {
+        let test = (skill.test_set)();
+        let train: Vec<&Converged> = samples.iter().collect();
+        let got = candidate
+            .fit_predict(memory.space(), seed, &train, &test)
+            .expect("fits");
+        for (task, theta) in test.iter().zip(&got) {
+            let want = memory.predict(task).expect("in space");
+            let scale = want.values().iter().fold(1.0_f64, |m, v| m.max(v.abs()));
+            for (g, w) in theta.values().iter().zip(want.values()) {
+                assert!((g - w).abs() <= 1e-6 * scale, "{g} vs {w} at {:?}", task.0);
+            }
+        }
+        got
+    }
+
     /// The grid's uncentred candidate of the skill's own settings is the
     /// skill memory itself: batch ridge on the same hidden layer predicts
     /// what the OS-ELM learnt online.
     #[test]
     fn the_skills_own_candidate_predicts_what_its_memory_learnt() {
         let spec = affetto_spec(42);
-        let per = spec.dmp.params_per_dof();
         // Unaligned, as the candidate below.
         let config = MemoryConfig {
             seed: 42,
@@ -704,21 +754,8 @@ mod tests {
         let mut memory =
             SkillMemory::new(config, "affetto", spec.space.clone(), spec.dof, &spec.dmp)
                 .expect("valid");
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
-        let mut samples = Vec::new();
-        for _ in 0..12 {
-            let task = (crate::skills::affetto::AFFETTO.sample)(&mut rng);
-            let values = (0..spec.dof * per)
-                .map(|_| rng.random_range(-50.0..50.0))
-                .collect();
-            let theta = Theta::from_values(spec.dof, per, values).expect("shape");
-            memory.consolidate(&task, &theta).expect("in space");
-            samples.push(Converged {
-                task,
-                theta,
-                mse: 0.0,
-            });
-        }
+        let skill = &crate::skills::affetto::AFFETTO;
+        let samples = train_randomly(&mut memory, skill, 12, 7);
         let candidate = Candidate {
             input: DurationFeature::LogReciprocal,
             hidden: config.hidden,
@@ -728,25 +765,15 @@ mod tests {
             align: false,
             factor: None,
         };
-        let test = (crate::skills::affetto::AFFETTO.test_set)();
-        let train: Vec<&Converged> = samples.iter().collect();
-        let got = candidate
-            .fit_predict(&spec.space, 42, &train, &test)
-            .expect("fits");
-        for (task, theta) in test.iter().zip(&got) {
-            let want = memory.predict(task).expect("in space");
-            let scale = want.values().iter().fold(1.0_f64, |m, v| m.max(v.abs()));
-            for (g, w) in theta.values().iter().zip(want.values()) {
-                assert!((g - w).abs() <= 1e-6 * scale, "{g} vs {w} at {:?}", task.0);
-            }
-        }
+        let got = assert_candidate_is_memory(&candidate, &memory, skill, &samples, 42);
         // Another input feature is another model.
         let log = Candidate {
             input: DurationFeature::Log,
             ..candidate
         };
+        let train: Vec<&Converged> = samples.iter().collect();
         let other = log
-            .fit_predict(&spec.space, 42, &train, &test)
+            .fit_predict(&spec.space, 42, &train, &(skill.test_set)())
             .expect("fits");
         assert!(other[0] != got[0]);
     }
@@ -756,25 +783,11 @@ mod tests {
     #[test]
     fn the_load_factor_candidate_is_arm2s_memory() {
         let spec = crate::skills::arm2::arm2_spec(5);
-        let per = spec.dmp.params_per_dof();
         let mut memory =
             SkillMemory::new(spec.memory, "arm2", spec.space.clone(), spec.dof, &spec.dmp)
                 .expect("valid");
-        let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let mut samples = Vec::new();
-        for _ in 0..9 {
-            let task = (crate::skills::arm2::ARM2.sample)(&mut rng);
-            let values = (0..spec.dof * per)
-                .map(|_| rng.random_range(-20.0..20.0))
-                .collect();
-            let theta = Theta::from_values(spec.dof, per, values).expect("shape");
-            memory.consolidate(&task, &theta).expect("in space");
-            samples.push(Converged {
-                task,
-                theta,
-                mse: 0.0,
-            });
-        }
+        let skill = &crate::skills::arm2::ARM2;
+        let samples = train_randomly(&mut memory, skill, 9, 3);
         let candidate = Candidate {
             input: DurationFeature::Linear,
             hidden: spec.memory.hidden,
@@ -784,24 +797,14 @@ mod tests {
             align: false,
             factor: Some("load_kg"),
         };
-        let test = (crate::skills::arm2::ARM2.test_set)();
-        let train: Vec<&Converged> = samples.iter().collect();
-        let got = candidate
-            .fit_predict(&spec.space, 5, &train, &test)
-            .expect("fits");
-        for (task, theta) in test.iter().zip(&got) {
-            let want = memory.predict(task).expect("in space");
-            let scale = want.values().iter().fold(1.0_f64, |m, v| m.max(v.abs()));
-            for (g, w) in theta.values().iter().zip(want.values()) {
-                assert!((g - w).abs() <= 1e-6 * scale, "{g} vs {w} at {:?}", task.0);
-            }
-        }
+        let got = assert_candidate_is_memory(&candidate, &memory, skill, &samples, 5);
         let plain = Candidate {
             factor: None,
             ..candidate
         };
+        let train: Vec<&Converged> = samples.iter().collect();
         let other = plain
-            .fit_predict(&spec.space, 5, &train, &test)
+            .fit_predict(&spec.space, 5, &train, &(skill.test_set)())
             .expect("fits");
         assert!(other[0] != got[0]);
     }
