@@ -3,7 +3,7 @@
 //! * fig7 (3 repetitions × 15 samples, held-out seeds 11, 14, 17, 20, 23):
 //!   `test_mse` at n = 0 equals `zero_ffwd_mse` within 1 %; n = 10 ≤ 0.02 ×
 //!   zero and ≤ 1.5 × the oracle on 4 of 5 seeds; rollouts over n = 11..15
-//!   ≤ 0.5 × over n = 1..3, and ≤ 2.5 on 4 of 5 seeds.
+//!   ≤ 0.5 × over n = 1..3 and ≤ 2.5.
 //! * ILC alone on shape #50 at 1 kg reaches ≤ 0.01 × its zero-feed-forward MSE.
 //! * PID alone (D on the drive's velocity) misses #50 at 1 kg by ≥ 28 mm RMS.
 //! * fig9 and ILC alone on Affetto (issue 8).
@@ -25,13 +25,13 @@ use skillmem_shared::task::Task;
 /// seeds 1–4 and 7), five that share no repetition (`learner/core/src/seeds.rs`),
 /// with the brief's PID law: on every seed n = 10 ≤ 0.02 × zero and ≤ 2 ×
 /// the oracle run to convergence, n = 15 ≤ 1.1 × it, rollouts n = 11..15 ≤
-/// 0.5 × n = 1..3 (issue 9) and ≤ 3; issue 15's aims, n = 10 ≤ 1.5 × the
-/// oracle and late tasks in ≤ 2.5 rollouts, on 4 of the 5 (measured: n = 10
-/// at 1.72, 1.12, 1.03, 1.19, 1.08 ×; late 2.93, 2.47, 2.20, 2.47, 2.47;
-/// seed 11 misses both, `docs/memory.md`).
+/// 0.5 × n = 1..3 (issue 9) and ≤ 2.5 (issue 15); issue 15's n = 10 ≤ 1.5 ×
+/// the oracle on 4 of the 5 (measured: n = 10 at 1.74, 1.11, 1.05, 1.21,
+/// 1.12 ×; late 2.40, 2.13, 2.00, 2.20, 2.47; `docs/ilc.md`, "arm2's stall
+/// rule with the memory affine in the load").
 #[test]
 fn fig7_shows_the_bootstrapping_effect_on_held_out_seeds() {
-    let (mut near_oracle, mut few_late) = (0, 0);
+    let mut near_oracle = 0;
     for seed in [11, 14, 17, 20, 23] {
         let config = BootstrapConfig::new(3, 15, seed);
         let result = bootstrap::run(&FIG7, &config, 2, &|_| {}).expect("experiment runs");
@@ -57,16 +57,15 @@ fn fig7_shows_the_bootstrapping_effect_on_held_out_seeds() {
         let early = bootstrap::mean_rollouts(&result, 1, 3);
         let late = bootstrap::mean_rollouts(&result, 11, 15);
         assert!(
-            late <= 0.5 * early && late <= 3.0,
+            late <= 0.5 * early && late <= 2.5,
             "seed {seed}: rollouts {late} (n = 11..15) vs {early} (n = 1..3)"
         );
         assert!(means[15].0 < means[1].0);
         near_oracle += usize::from(means[10].0 <= 1.5 * oracle);
-        few_late += usize::from(late <= 2.5);
     }
     assert!(
-        near_oracle >= 4 && few_late >= 4,
-        "n = 10 ≤ 1.5 × the oracle on {near_oracle} of 5 seeds, late tasks ≤ 2.5 rollouts on {few_late}"
+        near_oracle >= 4,
+        "n = 10 ≤ 1.5 × the oracle on {near_oracle} of 5 seeds"
     );
 }
 

@@ -88,8 +88,8 @@ pub struct BootstrapArgs {
     #[arg(long, value_name = "M")]
     floor_margin: Option<f64>,
     /// The stop rule before issue 15: 3 rollouts without 1 % progress, no
-    /// floor rule (the skills' default is 2 without 3 % and a floor margin:
-    /// arm2 0.25, Affetto 0.5);
+    /// floor rule (the skills' defaults: 2 without 10 % and a floor margin
+    /// of 0.25 on arm2, 2 without 3 % and 0.5 on Affetto);
     /// --patience, --min-gain and --floor-margin apply after it.
     #[arg(long)]
     legacy_stop: bool,

@@ -11,10 +11,12 @@
 //! to 0.5 s; stop at an absolute MSE tolerance ([`ARM2_TOLERANCE_RAD2`]),
 //! within 25 % of the least MSE ILC reached on the task's 3 nearest
 //! consolidated tasks (the floor rule, [`crate::floor`]), after 2 rollouts
-//! without 3 % progress, or at 50 (before issue 15: 3 rollouts without 1 %,
-//! no floor rule — `--legacy-stop`; chosen on fig7 seeds 1, 2, 3, 4, 7:
-//! ~1.2 rollouts fewer per late task, n = 10 unchanged, converged MSEs
-//! within 3 %, `docs/ilc.md`); skill memory H = 50, λ = 1e-3, μ = 1, the
+//! without 10 % progress, or at 50 (before issue 15: 3 rollouts without 1 %,
+//! no floor rule — `--legacy-stop`; the floor rule and 2 × 3 % chosen on
+//! fig7 seeds 1, 2, 3, 4, 7 with the memory of then, ~1.2 rollouts fewer
+//! per late task, n = 10 unchanged, converged MSEs within 3 %; 10 % chosen
+//! on the same seeds once the memory was affine in the load: 0.3–0.6
+//! rollouts fewer per late task for 2–4 % at n = 10, `docs/ilc.md`); skill memory H = 50, λ = 1e-3, μ = 1, the
 //! shape the hidden units' only input and the load a factor
 //! ([`AxisScale::Factor`]): `θ = a(s) + ℓ·b(s)`, ℓ the load in [0, 1] of its
 //! range, since the arm's inverse dynamics are linear in its tip mass
@@ -69,7 +71,7 @@ pub fn arm2_spec(seed: u64) -> SkillSpec {
             delay_method: DelayMethod::CrossCorrelation,
             stop: StopRule {
                 tolerance_mse: ARM2_TOLERANCE_RAD2,
-                min_gain: 0.03,
+                min_gain: 0.1,
                 patience: 2,
                 max_rollouts: 50,
                 floor_margin: Some(0.25),
