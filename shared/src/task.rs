@@ -90,6 +90,13 @@ impl AxisScale {
 }
 
 impl TaskAxis {
+    /// `v`'s place between the bounds, `(v − low)/(high − low)` ∈ [0, 1]
+    /// (a factor's ℓ).
+    #[must_use]
+    pub fn place(&self, v: f64) -> f64 {
+        (v - self.low) / (self.high - self.low)
+    }
+
     /// `v` linear between the bounds onto [−1, 1].
     #[must_use]
     pub fn linear_input(&self, v: f64) -> f64 {
@@ -285,10 +292,10 @@ impl TaskSpace {
         let x = self.scale(task)?;
         let (mut inputs, mut factors) = (Vec::with_capacity(x.len()), Vec::new());
         let mut at = 0;
-        for a in &self.axes {
+        for (a, &v) in self.axes.iter().zip(&task.0) {
             let n = a.scale.inputs();
             if a.scale == AxisScale::Factor {
-                factors.push(0.5 * (x[at] + 1.0));
+                factors.push(a.place(v));
             } else {
                 inputs.extend_from_slice(&x[at..at + n]);
             }

@@ -16,8 +16,9 @@
 //! fig7 seeds 1, 2, 3, 4, 7 with the memory of then, ~1.2 rollouts fewer
 //! per late task, n = 10 unchanged, converged MSEs within 3 %; 10 % chosen
 //! on the same seeds once the memory was affine in the load: 0.3–0.6
-//! rollouts fewer per late task for 2–4 % at n = 10, `docs/ilc.md`); skill memory H = 50, λ = 1e-3, μ = 1, the
-//! shape the hidden units' only input and the load a factor
+//! rollouts fewer per late task for 2–4 % at n = 10, `docs/ilc.md`); skill
+//! memory H = 50, λ = 1e-3, μ = 1, the shape the hidden units' only input
+//! and the load a factor
 //! ([`AxisScale::Factor`]): `θ = a(s) + ℓ·b(s)`, ℓ the load in [0, 1] of its
 //! range, since the arm's inverse dynamics are linear in its tip mass
 //! (chosen by `experiment memory` on the tuning seeds: 1.56 × the oracle

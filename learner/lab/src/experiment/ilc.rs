@@ -175,19 +175,19 @@ pub fn write(
         let path = dir.join("replay.csv");
         std::fs::write(&path, csv).with_context(|| format!("cannot write {}", path.display()))?;
         let [mean, median, least, most] = replay::summary(replays);
-        let (b10, b50) = (
+        // "The best of all": as many draws as the run had rollouts, at least 10.
+        let all = n.max(10);
+        let (b10, b_all) = (
             replay::expected_best_of(replays, 10),
-            replay::expected_best_of(replays, n.max(10)),
+            replay::expected_best_of(replays, all),
         );
         writeln!(
             s,
-            "\n## The best θ played {} more times\n\n* MSE: mean {mean:.4e} ({:.2} × the best), median {median:.4e}, least {least:.4e}, largest {most:.4e}\n* the least of 10 draws from these, on average: {b10:.4e}; of {}: {b50:.4e}; ratio {:.2}\n* P(least of 10 ≤ 1.25 × least of {}) = {:.2}\n\nAn ILC converged on its first rollout would show \"the best of rollouts 1–10 / the best of all\" distributed so: luck of the plant's scatter, not the law.",
+            "\n## The best θ played {} more times\n\n* MSE: mean {mean:.4e} ({:.2} × the best), median {median:.4e}, least {least:.4e}, largest {most:.4e}\n* the least of 10 draws from these, on average: {b10:.4e}; of {all}: {b_all:.4e}; ratio {:.2}\n* P(least of 10 ≤ 1.25 × least of {all}) = {:.2}\n\nAn ILC converged on its first rollout would show \"the best of rollouts 1–10 / the best of all\" distributed so: luck of the plant's scatter, not the law.",
             replays.len(),
             mean / best,
-            n.max(10),
-            b10 / b50,
-            n.max(10),
-            replay::prob_best_within(replays, 10, n.max(10), 1.25)
+            b10 / b_all,
+            replay::prob_best_within(replays, 10, all, 1.25)
         )?;
     }
     let path = dir.join("ilc.md");

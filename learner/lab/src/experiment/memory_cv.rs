@@ -278,11 +278,11 @@ pub struct Candidate {
 impl Candidate {
     fn features(&self, space: &TaskSpace, seed: u64) -> impl Fn(&Task) -> Vec<f64> {
         let all: Vec<TaskAxis> = space.axes().to_vec();
-        let load = all
+        let factor_at = all
             .iter()
             .position(|a| Some(a.name.as_str()) == self.factor);
-        let load_axis = load.map(|i| (i, all[i].clone()));
-        let keep: Vec<usize> = (0..all.len()).filter(|&i| Some(i) != load).collect();
+        let factor_axis = factor_at.map(|i| (i, all[i].clone()));
+        let keep: Vec<usize> = (0..all.len()).filter(|&i| Some(i) != factor_at).collect();
         let axes: Vec<TaskAxis> = keep.iter().map(|&i| all[i].clone()).collect();
         let is_duration: Vec<bool> = axes.iter().map(|a| a.name == "duration_s").collect();
         let extra = match self.input {
@@ -333,27 +333,13 @@ impl Candidate {
                     1.0 / (1.0 + (-a).exp())
                 })
                 .collect();
-            match &load_axis {
+            match &factor_axis {
                 Some((i, a)) => {
-                    let l = (task.0[*i] - a.low) / (a.high - a.low);
+                    let l = a.place(task.0[*i]);
                     h.iter().copied().chain(h.iter().map(|v| l * v)).collect()
                 }
                 None => h,
             }
-        }
-    }
-
-    /// How many features [`Candidate::features`] gives: H, or 2H with a
-    /// factor axis the skill has.
-    fn feature_count(&self, space: &TaskSpace) -> usize {
-        let factor = space
-            .axes()
-            .iter()
-            .any(|a| Some(a.name.as_str()) == self.factor);
-        if factor {
-            2 * self.hidden
-        } else {
-            self.hidden
         }
     }
 
@@ -369,7 +355,8 @@ impl Candidate {
         let (dof, per) = (first.theta.dof(), first.theta.per_dof());
         let out = dof * per;
         let phi = self.features(space, seed);
-        let h = self.feature_count(space);
+        // H features, or 2H with a factor axis the skill has.
+        let h = phi(&first.task).len();
         let hm = DMatrix::from_fn(train.len(), h, |_, _| 0.0);
         let mut hm = hm;
         for (i, c) in train.iter().enumerate() {
