@@ -276,10 +276,13 @@ fn fig8ck_twenty_samples_bring_the_hand_to_the_path() {
     }
 }
 
-/// Issue 15's ILC figure on the smooth model: the lifted law brings
-/// Affetto's 1.6 s tasks #1 and #50 to ≤ 0.02 × their first (zero
-/// feed-forward) MSE within 10 rollouts (the PD law: 0.035 and 0.077;
-/// docs/ilc.md). #100 reaches 0.032 and is not asserted.
+/// Issue 15's ILC figure on the smooth model: the lifted law with the
+/// smooth model's settings (`--law lifted --ilc-gain-scale 3 --basis 30`,
+/// K = 30 chosen on the tuning tasks #25 and #75; docs/ilc.md, "The DMP's
+/// basis on the smooth model") brings Affetto's 1.6 s test tasks #1, #50
+/// and #100 to ≤ 0.02 × their first (zero feed-forward) MSE within 10
+/// rollouts (measured 0.0073, 0.0099, 0.0133; with K = 20, the paper's,
+/// #100 stays at 0.0325).
 #[test]
 fn the_lifted_law_brings_the_short_affetto_tasks_down_within_ten_rollouts() {
     use skillmem_lab::experiment::{ilc, local};
@@ -288,12 +291,15 @@ fn the_lifted_law_brings_the_short_affetto_tasks_down_within_ten_rollouts() {
     use skillmem_lab::skills::affetto::AFFETTO;
     use skillmem_robots::kind::PlantConfig;
     use skillmem_robots::robot::affetto::config::AffettoConfig;
+    const BASIS: usize = 30;
     let smooth = PlantConfig::Affetto(AffettoConfig {
         model: skillmem_robots::plant::affetto::AffettoModel::Smooth,
         ..AffettoConfig::default()
     });
-    for shape in [1, 50] {
-        let make = local::factory(&smooth, (AFFETTO.spec)(0).dmp).expect("valid");
+    let mut dmp = (AFFETTO.spec)(0).dmp;
+    dmp.basis = BASIS;
+    for shape in [1, 50, 100] {
+        let make = local::factory(&smooth, dmp.clone()).expect("valid");
         let mut runner = make();
         let task = Task(vec![ShapeFamily::shape_of_index(shape), 1.6]);
         let law = IlcLaw::Lifted(LiftedGains::default());
@@ -304,12 +310,14 @@ fn the_lifted_law_brings_the_short_affetto_tasks_down_within_ten_rollouts() {
             &ilc::IlcOptions {
                 rollouts: Some(10),
                 law: Some(law),
+                gain_scale: Some(3.0),
+                basis: Some(BASIS),
                 ..ilc::IlcOptions::default()
             },
         )
         .expect("runs");
         let ratio = out.best_mse() / out.mse[0];
-        eprintln!("lifted ILC, #{shape} at 1.6 s: {ratio:.4} × first in 10 rollouts");
+        eprintln!("lifted ILC, K = {BASIS}, #{shape} at 1.6 s: {ratio:.4} × first in 10 rollouts");
         assert_eq!(out.rollouts(), 10);
         assert!(ratio <= 0.02, "#{shape}: {ratio}");
     }

@@ -381,8 +381,8 @@ mod tests {
         let path = dir.join("fig7.mcap");
         let recorder = Recorder::create(&path, "arm2").expect("recorder");
         let config = BootstrapConfig::new(2, 2, 11);
-        let factory =
-            crate::experiment::bootstrap::in_process(&FIG7, &Default::default()).expect("arm2");
+        let factory = crate::experiment::bootstrap::in_process(&FIG7, &Default::default(), None)
+            .expect("arm2");
         let result = run_with(
             &FIG7,
             &config,

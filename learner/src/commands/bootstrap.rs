@@ -82,6 +82,10 @@ pub struct BootstrapArgs {
     /// Scales the skill's ILC gains k_P, k_D (training and oracle) [default: 1].
     #[arg(long)]
     ilc_gain_scale: Option<f64>,
+    /// The DMP's basis functions per DOF, K (θ has K + 2 per DOF; training,
+    /// oracle and the rollouts alike) [default: the skill's, 20, the paper's].
+    #[arg(long, value_parser = clap::value_parser!(u16).range(2..=256))]
+    basis: Option<u16>,
     /// The stop rule's floor rule: stop a training task once its best MSE is
     /// within (1 + M) × the least MSE ILC reached on its 3 nearest
     /// consolidated tasks [default: the skill's, arm2 0.25, Affetto 0.5].
@@ -138,6 +142,7 @@ impl BootstrapArgs {
             ridge,
             lead_ms,
             ilc_gain_scale,
+            basis,
             floor_margin,
             legacy_stop,
             model,
@@ -238,6 +243,7 @@ impl BootstrapArgs {
             ridge,
             lead_s: lead_ms.map(|ms| ms / 1e3),
             ilc_gain_scale,
+            basis: basis.map(usize::from),
             floor_margin,
             legacy_stop,
             memory_dir: save_memory,
@@ -276,7 +282,7 @@ impl BootstrapArgs {
         } else {
             None
         };
-        let dmp = (skill.spec)(0).dmp;
+        let dmp = bootstrap::skill_dmp(figure, config.basis);
         let factory: Box<RunnerFactory<'_>> = match &remote {
             Some((link, pool, _)) => Box::new(move || {
                 Box::new(PooledRunner {
@@ -285,7 +291,7 @@ impl BootstrapArgs {
                     dmp: dmp.clone(),
                 })
             }),
-            None => bootstrap::in_process(figure, &plant_config)?,
+            None => bootstrap::in_process(figure, &plant_config, config.basis)?,
         };
         // The oracle: cached in the output folder for these settings.
         // The key names every setting the oracle runs with: the skill's whole
@@ -296,7 +302,7 @@ impl BootstrapArgs {
         figure.name,
         bootstrap::ORACLE_REPLAYS,
         env!("CARGO_PKG_VERSION"),
-        bootstrap::oracle_spec(figure, config.law, config.ilc_gain_scale),
+        bootstrap::oracle_spec(figure, config.law, config.ilc_gain_scale, config.basis),
         plant_config.affetto_arm().map(|a| a.model).unwrap_or_default(),
         match plant_config {
             PlantConfig::Arm2(arm) => arm.derivative,

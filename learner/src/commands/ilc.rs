@@ -71,6 +71,10 @@ pub struct IlcArgs {
     /// Affetto: its probe).
     #[arg(long, value_name = "MS")]
     delay_ms: Option<f64>,
+    /// The DMP's basis functions per DOF, K (θ has K + 2 per DOF)
+    /// [default: the skill's, 20, the paper's].
+    #[arg(long, value_parser = clap::value_parser!(u16).range(2..=256))]
+    basis: Option<u16>,
     /// lifted: the fraction of the model's step taken.
     #[arg(long, default_value_t = LiftedGains::default().gain)]
     lifted_gain: f64,
@@ -99,7 +103,7 @@ impl IlcArgs {
             skill,
             what,
             mut runner,
-        } = super::PlantRunner::new(self.plant, self.model)?;
+        } = super::PlantRunner::new(self.plant, self.model, self.basis.map(usize::from))?;
         let second = if affetto {
             anyhow::ensure!(
                 self.load.is_none(),
@@ -138,6 +142,7 @@ impl IlcArgs {
             kd_factor: self.kd_factor,
             window: self.window,
             fixed_delay_s: self.delay_ms.map(|ms| ms * 1e-3),
+            basis: self.basis.map(usize::from),
         };
         let outcome = ilc::run(skill, runner.as_mut(), &task, &options)?;
         let replays = ilc::replay_best(runner.as_mut(), &task, &outcome, self.replay)?;

@@ -35,9 +35,14 @@ pub struct PlantRunner {
 }
 
 impl PlantRunner {
-    /// The runner of `plant` (`model` is refused for a plant other than Affetto's).
-    pub fn new(plant: PlantKind, model: Option<AffettoModel>) -> anyhow::Result<Self> {
-        let (skill, what, make) = Self::factory(plant, model)?;
+    /// The runner of `plant` (`model` is refused for a plant other than
+    /// Affetto's), decoding θ with the skill's DMP or `basis` functions per DOF.
+    pub fn new(
+        plant: PlantKind,
+        model: Option<AffettoModel>,
+        basis: Option<usize>,
+    ) -> anyhow::Result<Self> {
+        let (skill, what, make) = Self::factory(plant, model, basis)?;
         Ok(Self {
             skill,
             what,
@@ -49,6 +54,7 @@ impl PlantRunner {
     pub fn factory(
         plant: PlantKind,
         model: Option<AffettoModel>,
+        basis: Option<usize>,
     ) -> anyhow::Result<(
         &'static SkillDef,
         String,
@@ -69,7 +75,11 @@ impl PlantRunner {
             PlantKind::AffettoUdp => format!("affetto-udp, the {model} model's PIDF gains"),
             other => other.to_string(),
         };
-        Ok((skill, what, local::factory(&config, (skill.spec)(0).dmp)?))
+        let mut dmp = (skill.spec)(0).dmp;
+        if let Some(k) = basis {
+            dmp.basis = k;
+        }
+        Ok((skill, what, local::factory(&config, dmp)?))
     }
 }
 

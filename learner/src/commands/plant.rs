@@ -37,7 +37,7 @@ impl PlantArgs {
             skill,
             what,
             mut runner,
-        } = super::PlantRunner::new(self.plant, self.model)?;
+        } = super::PlantRunner::new(self.plant, self.model, None)?;
         let tasks = (skill.test_set)().len();
         eprintln!("plant: {what}, {tasks} test tasks × 3 rollouts, then the delay probe");
         let report = plant::run(skill, &what, runner.as_mut(), &|r| {

@@ -47,7 +47,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Context;
-use skillmem_shared::dmp::Theta;
+use skillmem_shared::dmp::{DmpConfig, Theta};
 use skillmem_shared::task::{AxisScale, Task};
 
 pub use super::local::RunnerFactory;
@@ -102,6 +102,9 @@ pub struct BootstrapConfig {
     pub lead_s: Option<f64>,
     /// Scales the skill's ILC gains (training and oracle) when set.
     pub ilc_gain_scale: Option<f64>,
+    /// Overrides the DMP's basis functions per DOF, K (training, oracle and
+    /// the runners' decoding) when set.
+    pub basis: Option<usize>,
     /// Sets the stop rule's floor margin (training tasks) when set.
     pub floor_margin: Option<f64>,
     /// The stop rule before issue 15 (training tasks): 3 rollouts without
@@ -129,6 +132,7 @@ impl BootstrapConfig {
             ridge: None,
             lead_s: None,
             ilc_gain_scale: None,
+            basis: None,
             floor_margin: None,
             legacy_stop: false,
             memory_dir: None,
@@ -170,13 +174,26 @@ fn mean(x: &[f64]) -> f64 {
     x.iter().sum::<f64>() / x.len().max(1) as f64
 }
 
+/// The figure's skill's DMP, with `basis` functions per DOF when set (the
+/// one the skill encodes θ with and the runners decode it with).
+#[must_use]
+pub fn skill_dmp(figure: &Figure, basis: Option<usize>) -> DmpConfig {
+    let mut dmp = (figure.skill.spec)(0).dmp;
+    if let Some(k) = basis {
+        dmp.basis = k;
+    }
+    dmp
+}
+
 /// The in-process runner factory (`--edges 0`) of the figure's skill, on
-/// the robot `plant` makes (the skill's plant, with its settings).
+/// the robot `plant` makes (the skill's plant, with its settings), decoding
+/// θ with [`skill_dmp`].
 pub fn in_process(
     figure: &Figure,
     plant: &PlantConfig,
+    basis: Option<usize>,
 ) -> Result<Box<RunnerFactory<'static>>, ConfigError> {
-    super::local::factory(plant, (figure.skill.spec)(0).dmp)
+    super::local::factory(plant, skill_dmp(figure, basis))
 }
 
 /// Runs one repetition with a runner from `runners`.
@@ -200,6 +217,7 @@ pub fn run_rep(
     if let Some(f) = config.ilc_gain_scale {
         spec.ilc.gains = spec.ilc.gains.scaled(f);
     }
+    spec.dmp = skill_dmp(figure, config.basis);
     if config.legacy_stop {
         spec.ilc.stop.patience = LEGACY_PATIENCE;
         spec.ilc.stop.min_gain = LEGACY_MIN_GAIN;
@@ -285,15 +303,18 @@ pub const LEGACY_PATIENCE: usize = 3;
 pub const LEGACY_MIN_GAIN: f64 = 0.01;
 
 /// The skill's settings for an oracle run: `law` (or the skill's), its
-/// gains times `gain_scale`, no tolerance, no floor rule, exactly
-/// [`ORACLE_MAX_ROLLOUTS`] rollouts (no stall rule).
+/// gains times `gain_scale`, `basis` DMP basis functions per DOF (or the
+/// skill's), no tolerance, no floor rule, exactly [`ORACLE_MAX_ROLLOUTS`]
+/// rollouts (no stall rule).
 #[must_use]
 pub fn oracle_spec(
     figure: &Figure,
     law: Option<IlcLaw>,
     gain_scale: Option<f64>,
+    basis: Option<usize>,
 ) -> crate::skill::SkillSpec {
     let mut spec = (figure.skill.spec)(0);
+    spec.dmp = skill_dmp(figure, basis);
     if let Some(law) = law {
         spec.ilc.law = law;
     }
@@ -380,7 +401,7 @@ pub fn oracle(
     test: &[Task],
     runners: &RunnerFactory<'_>,
 ) -> anyhow::Result<Vec<OracleTask>> {
-    let spec = oracle_spec(figure, config.law, config.ilc_gain_scale);
+    let spec = oracle_spec(figure, config.law, config.ilc_gain_scale, config.basis);
     let mut runner = runners();
     test.iter()
         .map(|task| {
@@ -409,7 +430,7 @@ pub fn zero_ffwd_tasks(
     test: &[Task],
     runners: &RunnerFactory<'_>,
 ) -> anyhow::Result<Vec<f64>> {
-    zero_ffwd(figure, test, runners, None)
+    zero_ffwd(figure, test, runners, None, None)
 }
 
 fn zero_ffwd(
@@ -417,27 +438,30 @@ fn zero_ffwd(
     test: &[Task],
     runners: &RunnerFactory<'_>,
     recorder: Option<&Recorder>,
+    basis: Option<usize>,
 ) -> anyhow::Result<Vec<f64>> {
     let spec = (figure.skill.spec)(0);
     let mut runner = match recorder {
         Some(r) => r.runner(None, runners()),
         None => runners(),
     };
-    let zero = Theta::zeros(spec.dof, spec.dmp.params_per_dof());
+    let zero = Theta::zeros(spec.dof, skill_dmp(figure, basis).params_per_dof());
     Ok(test
         .iter()
         .map(|t| runner.rollout(t, &zero).map(|r| r.mse()))
         .collect::<Result<Vec<_>, _>>()?)
 }
 
-/// Mean zero-feed-forward MSE over the test set.
+/// Mean zero-feed-forward MSE over the test set, θ = 0 sized for
+/// `basis` DMP basis functions per DOF (or the skill's).
 pub fn zero_ffwd_mse(
     figure: &Figure,
     test: &[Task],
     runners: &RunnerFactory<'_>,
     recorder: Option<&Recorder>,
+    basis: Option<usize>,
 ) -> anyhow::Result<f64> {
-    Ok(mean(&zero_ffwd(figure, test, runners, recorder)?))
+    Ok(mean(&zero_ffwd(figure, test, runners, recorder, basis)?))
 }
 
 /// Runs every repetition in process, `threads` at a time; `progress` is called as each ends.
@@ -451,7 +475,7 @@ pub fn run(
         figure,
         config,
         threads,
-        in_process(figure, &PlantConfig::of(figure.skill.plant))?.as_ref(),
+        in_process(figure, &PlantConfig::of(figure.skill.plant), config.basis)?.as_ref(),
         progress,
         &|| {},
         RunWith::default(),
@@ -482,7 +506,7 @@ pub fn run_with(
 ) -> anyhow::Result<BootstrapResult> {
     let RunWith { recorder, oracle } = with;
     let test = (figure.skill.test_set)();
-    let zero = zero_ffwd_mse(figure, &test, runners, recorder)?;
+    let zero = zero_ffwd_mse(figure, &test, runners, recorder, config.basis)?;
     let oracle = match oracle {
         Some(o) => o,
         None => self::oracle(figure, config, &test, runners)?,
@@ -808,7 +832,7 @@ mod oracle_tests {
         let path = dir.join("oracle.json");
         let test = vec![Task(vec![0.5, 1.0])];
         let made = AtomicUsize::new(0);
-        let inner = in_process(&FIG7, &PlantConfig::of(FIG7.skill.plant)).expect("arm2");
+        let inner = in_process(&FIG7, &PlantConfig::of(FIG7.skill.plant), None).expect("arm2");
         let runners = || {
             made.fetch_add(1, Ordering::Relaxed);
             inner()
@@ -824,7 +848,7 @@ mod oracle_tests {
         assert_eq!(made.load(Ordering::Relaxed), 2, "another key runs it again");
         // 50 rollouts from zero reach below where the stall rule stops
         // (#50 at 1 kg: rollout 11, 1.63e-5 against 1.53e-5 at 50).
-        let mut spec = oracle_spec(&FIG7, None, None);
+        let mut spec = oracle_spec(&FIG7, None, None, None);
         spec.ilc.stop.patience = LEGACY_PATIENCE;
         let mut skill = Skill::new(spec).expect("valid");
         let stalled = skill.optimize(inner().as_mut(), &test[0]).expect("runs");
@@ -842,5 +866,29 @@ mod oracle_tests {
             first[0]
         );
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// `basis` reaches every θ of a run: the skill encodes with K functions
+    /// per DOF, the runners decode with as many, the oracle and θ = 0 too; a
+    /// runner left at the skill's K refuses the skill's θ.
+    #[test]
+    fn a_basis_override_sizes_every_theta_of_the_run() {
+        let mut config = BootstrapConfig::new(1, 1, 11);
+        config.basis = Some(8);
+        assert_eq!(skill_dmp(&FIG7, config.basis).params_per_dof(), 10);
+        assert_eq!(oracle_spec(&FIG7, None, None, config.basis).dmp.basis, 8);
+        let test = vec![Task(vec![0.5, 1.0])];
+        let plant = PlantConfig::of(FIG7.skill.plant);
+        let matched = in_process(&FIG7, &plant, config.basis).expect("arm2");
+        let rep = run_rep(&FIG7, 0, &config, &test, matched.as_ref(), &|| {}, None)
+            .expect("the run decodes its own θ");
+        assert_eq!(rep.test_mse.len(), 2);
+        assert!(rep.tasks[0].best_mse <= rep.tasks[0].first_mse);
+        assert!(zero_ffwd_mse(&FIG7, &test, matched.as_ref(), None, config.basis).is_ok());
+        let skills_k = in_process(&FIG7, &plant, None).expect("arm2");
+        assert!(
+            run_rep(&FIG7, 0, &config, &test, skills_k.as_ref(), &|| {}, None).is_err(),
+            "a runner decoding K = 20 must refuse θ of K = 8"
+        );
     }
 }

@@ -42,6 +42,9 @@ pub struct IlcOptions {
     pub window: Option<usize>,
     /// A fixed delay, s, instead of the skill's estimate.
     pub fixed_delay_s: Option<f64>,
+    /// The DMP's basis functions per DOF instead of the skill's (the
+    /// runner must decode θ with the same).
+    pub basis: Option<usize>,
 }
 
 /// Runs ILC alone on `task` with the skill's settings changed by `options`.
@@ -81,6 +84,9 @@ pub fn run(
             d * 1e3
         );
         spec.ilc.fixed_delay_s = Some(d);
+    }
+    if let Some(k) = options.basis {
+        spec.dmp.basis = k;
     }
     if let Some(n) = options.rollouts {
         anyhow::ensure!(n >= 1, "--rollouts must be at least 1");
