@@ -281,8 +281,8 @@ fn fig8ck_twenty_samples_bring_the_hand_to_the_path() {
 /// K = 30 chosen on the tuning tasks #25 and #75; docs/ilc.md, "The DMP's
 /// basis on the smooth model") brings Affetto's 1.6 s test tasks #1, #50
 /// and #100 to ≤ 0.02 × their first (zero feed-forward) MSE within 10
-/// rollouts (measured 0.0073, 0.0099, 0.0133; with K = 20, the paper's,
-/// #100 stays at 0.0325).
+/// rollouts (measured 0.0073, 0.0099, 0.0133). With the paper's K = 20 and
+/// the skill's gains it does so on #1 and #50 (#100 stays at 0.03–0.05).
 #[test]
 fn the_lifted_law_brings_the_short_affetto_tasks_down_within_ten_rollouts() {
     use skillmem_lab::experiment::{ilc, local};
@@ -291,35 +291,39 @@ fn the_lifted_law_brings_the_short_affetto_tasks_down_within_ten_rollouts() {
     use skillmem_lab::skills::affetto::AFFETTO;
     use skillmem_robots::kind::PlantConfig;
     use skillmem_robots::robot::affetto::config::AffettoConfig;
-    const BASIS: usize = 30;
     let smooth = PlantConfig::Affetto(AffettoConfig {
         model: skillmem_robots::plant::affetto::AffettoModel::Smooth,
         ..AffettoConfig::default()
     });
-    let mut dmp = (AFFETTO.spec)(0).dmp;
-    dmp.basis = BASIS;
-    for shape in [1, 50, 100] {
-        let make = local::factory(&smooth, dmp.clone()).expect("valid");
-        let mut runner = make();
-        let task = Task(vec![ShapeFamily::shape_of_index(shape), 1.6]);
-        let law = IlcLaw::Lifted(LiftedGains::default());
-        let out = ilc::run(
-            &AFFETTO,
-            runner.as_mut(),
-            &task,
-            &ilc::IlcOptions {
-                rollouts: Some(10),
-                law: Some(law),
-                gain_scale: Some(3.0),
-                basis: Some(BASIS),
-                ..ilc::IlcOptions::default()
-            },
-        )
-        .expect("runs");
-        let ratio = out.best_mse() / out.mse[0];
-        eprintln!("lifted ILC, K = {BASIS}, #{shape} at 1.6 s: {ratio:.4} × first in 10 rollouts");
-        assert_eq!(out.rollouts(), 10);
-        assert!(ratio <= 0.02, "#{shape}: {ratio}");
+    // (K, gain scale, shapes): the smooth model's settings, then the paper's K.
+    let cases: [(usize, f64, &[usize]); 2] = [(30, 3.0, &[1, 50, 100]), (20, 1.0, &[1, 50])];
+    for (basis, gain_scale, shapes) in cases {
+        let mut dmp = (AFFETTO.spec)(0).dmp;
+        dmp.basis = basis;
+        for &shape in shapes {
+            let make = local::factory(&smooth, dmp.clone()).expect("valid");
+            let mut runner = make();
+            let task = Task(vec![ShapeFamily::shape_of_index(shape), 1.6]);
+            let out = ilc::run(
+                &AFFETTO,
+                runner.as_mut(),
+                &task,
+                &ilc::IlcOptions {
+                    rollouts: Some(10),
+                    law: Some(IlcLaw::Lifted(LiftedGains::default())),
+                    gain_scale: Some(gain_scale),
+                    basis: Some(basis),
+                    ..ilc::IlcOptions::default()
+                },
+            )
+            .expect("runs");
+            let ratio = out.best_mse() / out.mse[0];
+            eprintln!(
+                "lifted ILC, K = {basis}, gains × {gain_scale}, #{shape} at 1.6 s: {ratio:.4} × first in 10 rollouts"
+            );
+            assert_eq!(out.rollouts(), 10);
+            assert!(ratio <= 0.02, "K = {basis}, #{shape}: {ratio}");
+        }
     }
 }
 

@@ -82,9 +82,10 @@ pub struct BootstrapArgs {
     /// Scales the skill's ILC gains k_P, k_D (training and oracle) [default: 1].
     #[arg(long)]
     ilc_gain_scale: Option<f64>,
-    /// The DMP's basis functions per DOF, K (θ has K + 2 per DOF; training,
-    /// oracle and the rollouts alike) [default: the skill's, 20, the paper's].
-    #[arg(long, value_parser = clap::value_parser!(u16).range(2..=256))]
+    /// The DMP's basis functions per DOF, 2–256 (θ has B + 2 per DOF;
+    /// training, oracle and the rollouts alike) [default: the skill's, 20,
+    /// the paper's].
+    #[arg(long, value_name = "B", value_parser = clap::value_parser!(u16).range(2..=256))]
     basis: Option<u16>,
     /// The stop rule's floor rule: stop a training task once its best MSE is
     /// within (1 + M) × the least MSE ILC reached on its 3 nearest

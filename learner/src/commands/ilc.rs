@@ -71,9 +71,9 @@ pub struct IlcArgs {
     /// Affetto: its probe).
     #[arg(long, value_name = "MS")]
     delay_ms: Option<f64>,
-    /// The DMP's basis functions per DOF, K (θ has K + 2 per DOF)
+    /// The DMP's basis functions per DOF, 2–256 (θ has B + 2 per DOF)
     /// [default: the skill's, 20, the paper's].
-    #[arg(long, value_parser = clap::value_parser!(u16).range(2..=256))]
+    #[arg(long, value_name = "B", value_parser = clap::value_parser!(u16).range(2..=256))]
     basis: Option<u16>,
     /// lifted: the fraction of the model's step taken.
     #[arg(long, default_value_t = LiftedGains::default().gain)]

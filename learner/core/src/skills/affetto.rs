@@ -35,11 +35,12 @@
 //! On the `smooth` model the settings before it became the default were
 //! `k_P = 6` (the paper's factor), λ = 1e-4, the paper's stop rule and no
 //! lead: `--model smooth --ilc-gain-scale 3 --ridge 1e-4 --legacy-stop
-//! --lead-ms 0`. With `--basis 30` (K = 30 DMP basis functions per DOF in
-//! place of the paper's 20, chosen on tuning tasks and seeds) the lifted
-//! law brings the smooth model's 1.6 s tasks to ≤ 0.02 × their first MSE
-//! within 10 rollouts; on the flow model K = 30 does not help the ILC
-//! (`docs/ilc.md`, "The DMP's basis on the smooth model").
+//! --lead-ms 0`. The smooth model's basis is K = 30 (`--basis 30`, in
+//! place of the paper's 20; chosen on tuning tasks and seeds): with it the
+//! lifted law (`--law lifted --ilc-gain-scale 3`) brings the smooth model's
+//! 1.6 s tasks to ≤ 0.02 × their first MSE within 10 rollouts. On the flow
+//! model K = 30 does not help the ILC (`docs/ilc.md`, "The DMP's basis on
+//! the smooth model").
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;

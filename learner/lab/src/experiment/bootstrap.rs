@@ -882,13 +882,16 @@ mod oracle_tests {
         let matched = in_process(&FIG7, &plant, config.basis).expect("arm2");
         let rep = run_rep(&FIG7, 0, &config, &test, matched.as_ref(), &|| {}, None)
             .expect("the run decodes its own θ");
-        assert_eq!(rep.test_mse.len(), 2);
-        assert!(rep.tasks[0].best_mse <= rep.tasks[0].first_mse);
+        assert!(rep.tasks[0].rollouts >= 2, "{:?}", rep.tasks[0]);
         assert!(zero_ffwd_mse(&FIG7, &test, matched.as_ref(), None, config.basis).is_ok());
+        let oracle = oracle(&FIG7, &config, &test, matched.as_ref()).expect("the oracle runs");
+        assert!(oracle[0].best.is_finite() && oracle[0].best > 0.0);
         let skills_k = in_process(&FIG7, &plant, None).expect("arm2");
+        let err = run_rep(&FIG7, 0, &config, &test, skills_k.as_ref(), &|| {}, None)
+            .expect_err("a runner decoding K = 20 must refuse θ of K = 8");
         assert!(
-            run_rep(&FIG7, 0, &config, &test, skills_k.as_ref(), &|| {}, None).is_err(),
-            "a runner decoding K = 20 must refuse θ of K = 8"
+            format!("{err:#}").contains("θ is 2 × 10, this robot needs 2 × 22"),
+            "{err:#}"
         );
     }
 }
