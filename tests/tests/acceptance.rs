@@ -298,8 +298,7 @@ fn the_lifted_law_brings_the_short_affetto_tasks_down_within_ten_rollouts() {
     // (K, gain scale, shapes): the smooth model's settings, then the paper's K.
     let cases: [(usize, f64, &[usize]); 2] = [(30, 3.0, &[1, 50, 100]), (20, 1.0, &[1, 50])];
     for (basis, gain_scale, shapes) in cases {
-        let mut dmp = (AFFETTO.spec)(0).dmp;
-        dmp.basis = basis;
+        let dmp = AFFETTO.dmp(Some(basis));
         for &shape in shapes {
             let make = local::factory(&smooth, dmp.clone()).expect("valid");
             let mut runner = make();

@@ -283,7 +283,7 @@ impl BootstrapArgs {
         } else {
             None
         };
-        let dmp = bootstrap::skill_dmp(figure, config.basis);
+        let dmp = skill.dmp(config.basis);
         let factory: Box<RunnerFactory<'_>> = match &remote {
             Some((link, pool, _)) => Box::new(move || {
                 Box::new(PooledRunner {

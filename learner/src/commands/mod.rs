@@ -75,11 +75,7 @@ impl PlantRunner {
             PlantKind::AffettoUdp => format!("affetto-udp, the {model} model's PIDF gains"),
             other => other.to_string(),
         };
-        let mut dmp = (skill.spec)(0).dmp;
-        if let Some(k) = basis {
-            dmp.basis = k;
-        }
-        Ok((skill, what, local::factory(&config, dmp)?))
+        Ok((skill, what, local::factory(&config, skill.dmp(basis))?))
     }
 }
 

@@ -13,7 +13,7 @@ pub mod arm2;
 
 use rand_chacha::ChaCha8Rng;
 use skillmem_robots::kind::PlantKind;
-use skillmem_shared::dmp::Lead;
+use skillmem_shared::dmp::{DmpConfig, Lead};
 use skillmem_shared::task::Task;
 use thiserror::Error;
 
@@ -39,6 +39,19 @@ pub struct SkillDef {
     /// A memory lead of the argument's seconds on this skill's rollouts
     /// ([`skillmem_shared::dmp::Lead`]: their control period and length).
     pub lead: fn(f64) -> Lead,
+}
+
+impl SkillDef {
+    /// The skill's DMP, with `basis` functions per DOF when set (`--basis`):
+    /// the one its θ is encoded with and its runners must decode with.
+    #[must_use]
+    pub fn dmp(&self, basis: Option<usize>) -> DmpConfig {
+        let mut dmp = (self.spec)(0).dmp;
+        if let Some(k) = basis {
+            dmp.basis = k;
+        }
+        dmp
+    }
 }
 
 /// Every skill this build knows.

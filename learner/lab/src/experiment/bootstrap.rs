@@ -47,7 +47,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Context;
-use skillmem_shared::dmp::{DmpConfig, Theta};
+use skillmem_shared::dmp::Theta;
 use skillmem_shared::task::{AxisScale, Task};
 
 pub use super::local::RunnerFactory;
@@ -174,26 +174,15 @@ fn mean(x: &[f64]) -> f64 {
     x.iter().sum::<f64>() / x.len().max(1) as f64
 }
 
-/// The figure's skill's DMP, with `basis` functions per DOF when set (the
-/// one the skill encodes θ with and the runners decode it with).
-#[must_use]
-pub fn skill_dmp(figure: &Figure, basis: Option<usize>) -> DmpConfig {
-    let mut dmp = (figure.skill.spec)(0).dmp;
-    if let Some(k) = basis {
-        dmp.basis = k;
-    }
-    dmp
-}
-
 /// The in-process runner factory (`--edges 0`) of the figure's skill, on
 /// the robot `plant` makes (the skill's plant, with its settings), decoding
-/// θ with [`skill_dmp`].
+/// θ with [`SkillDef::dmp`](crate::skills::SkillDef::dmp).
 pub fn in_process(
     figure: &Figure,
     plant: &PlantConfig,
     basis: Option<usize>,
 ) -> Result<Box<RunnerFactory<'static>>, ConfigError> {
-    super::local::factory(plant, skill_dmp(figure, basis))
+    super::local::factory(plant, figure.skill.dmp(basis))
 }
 
 /// Runs one repetition with a runner from `runners`.
@@ -217,7 +206,7 @@ pub fn run_rep(
     if let Some(f) = config.ilc_gain_scale {
         spec.ilc.gains = spec.ilc.gains.scaled(f);
     }
-    spec.dmp = skill_dmp(figure, config.basis);
+    spec.dmp = figure.skill.dmp(config.basis);
     if config.legacy_stop {
         spec.ilc.stop.patience = LEGACY_PATIENCE;
         spec.ilc.stop.min_gain = LEGACY_MIN_GAIN;
@@ -314,7 +303,7 @@ pub fn oracle_spec(
     basis: Option<usize>,
 ) -> crate::skill::SkillSpec {
     let mut spec = (figure.skill.spec)(0);
-    spec.dmp = skill_dmp(figure, basis);
+    spec.dmp = figure.skill.dmp(basis);
     if let Some(law) = law {
         spec.ilc.law = law;
     }
@@ -445,7 +434,7 @@ fn zero_ffwd(
         Some(r) => r.runner(None, runners()),
         None => runners(),
     };
-    let zero = Theta::zeros(spec.dof, skill_dmp(figure, basis).params_per_dof());
+    let zero = Theta::zeros(spec.dof, figure.skill.dmp(basis).params_per_dof());
     Ok(test
         .iter()
         .map(|t| runner.rollout(t, &zero).map(|r| r.mse()))
@@ -875,7 +864,7 @@ mod oracle_tests {
     fn a_basis_override_sizes_every_theta_of_the_run() {
         let mut config = BootstrapConfig::new(1, 1, 11);
         config.basis = Some(8);
-        assert_eq!(skill_dmp(&FIG7, config.basis).params_per_dof(), 10);
+        assert_eq!(FIG7.skill.dmp(config.basis).params_per_dof(), 10);
         assert_eq!(oracle_spec(&FIG7, None, None, config.basis).dmp.basis, 8);
         let test = vec![Task(vec![0.5, 1.0])];
         let plant = PlantConfig::of(FIG7.skill.plant);

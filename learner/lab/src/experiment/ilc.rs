@@ -85,9 +85,7 @@ pub fn run(
         );
         spec.ilc.fixed_delay_s = Some(d);
     }
-    if let Some(k) = options.basis {
-        spec.dmp.basis = k;
-    }
+    spec.dmp = skill.dmp(options.basis);
     if let Some(n) = options.rollouts {
         anyhow::ensure!(n >= 1, "--rollouts must be at least 1");
         spec.ilc.stop.tolerance_mse = 0.0;
