@@ -22,7 +22,7 @@
 //!
 //! `[plant]` holds the settings of its `kind`, each robot's own type
 //! (`skillmem_robots::robot::arm2::config`, `…::affetto::config`: the
-//! simulated arm's `model`, `control_hz` and `[plant.pidf]`; the robot's
+//! simulated arm's `model`, `control_hz`, `seed` and `[plant.pidf]`; the robot's
 //! `[plant.arm]` and `[plant.udp]`); deploy/ has one file per plant.
 //!
 //! Parsed into [`RawEdgeConfig`] (mirrors the file, unknown fields rejected),
@@ -298,6 +298,13 @@ mod tests {
         )
         .expect_err("no time-out");
         assert!(e.to_string().contains("plant.udp.sensor_timeout_ms"), "{e}");
+        // The simulated arm takes a seed; the robot has none.
+        let e = EdgeConfig::from_toml(
+            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto-udp\"\n[plant.arm]\nseed = 2\n[zenoh]\n",
+            "x.toml",
+        )
+        .expect_err("a robot's seed");
+        assert!(e.to_string().contains("plant.arm.seed"), "{e}");
         // A setting of another plant is refused, not ignored.
         let e = EdgeConfig::from_toml(
             "[edge]\nid = \"e\"\n[plant]\nkind = \"arm2\"\ncontrol_hz = 30\n[zenoh]\n",
@@ -352,6 +359,13 @@ mod tests {
         let arm = c.plant.affetto_arm().expect("affetto");
         assert_eq!(arm.model, AffettoModel::Flow);
         assert_eq!(arm.pidf_gains(), PidfGains::default());
+        assert_eq!(arm.seed, None);
+        let c = EdgeConfig::from_toml(
+            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\nseed = 7\n[zenoh]\n",
+            "x.toml",
+        )
+        .expect("valid");
+        assert_eq!(c.plant.affetto_arm().expect("affetto").seed, Some(7));
         let e = EdgeConfig::from_toml(
             "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\nmodel = \"stiff\"\n[zenoh]\n",
             "x.toml",

@@ -44,6 +44,10 @@ pub struct IlcArgs {
     /// smooth [default: flow].
     #[arg(long)]
     model: Option<AffettoModel>,
+    /// affetto: the seed of the simulated arm's noise and delays, e.g. to
+    /// see how far a run scatters from draw to draw [default: 1].
+    #[arg(long, value_name = "S")]
+    plant_seed: Option<u64>,
     /// Shape index #1..#100.
     #[arg(long)]
     shape: usize,
@@ -103,7 +107,12 @@ impl IlcArgs {
             skill,
             what,
             mut runner,
-        } = super::PlantRunner::new(self.plant, self.model, self.basis.map(usize::from))?;
+        } = super::PlantRunner::new(
+            self.plant,
+            self.model,
+            self.plant_seed,
+            self.basis.map(usize::from),
+        )?;
         let second = if affetto {
             anyhow::ensure!(
                 self.load.is_none(),

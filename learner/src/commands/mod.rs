@@ -23,8 +23,8 @@ use skillmem_robots::kind::{PlantConfig, PlantKind};
 use skillmem_robots::plant::affetto::AffettoModel;
 
 /// One in-process runner of `plant`'s skill, with Affetto's `model` (its
-/// pneumatics, and its PIDF gains for `affetto-udp` too); also what it is,
-/// in words, for reports.
+/// pneumatics, and its PIDF gains for `affetto-udp` too) and the simulated
+/// arm's `seed`; also what it is, in words, for reports.
 pub struct PlantRunner {
     /// The plant's skill.
     pub skill: &'static SkillDef,
@@ -35,14 +35,16 @@ pub struct PlantRunner {
 }
 
 impl PlantRunner {
-    /// The runner of `plant` (`model` is refused for a plant other than
-    /// Affetto's), decoding θ with the skill's DMP or `basis` functions per DOF.
+    /// The runner of `plant` (`model` and `seed` are refused for a plant
+    /// other than Affetto's, `seed` for the robot), decoding θ with the
+    /// skill's DMP or `basis` functions per DOF.
     pub fn new(
         plant: PlantKind,
         model: Option<AffettoModel>,
+        seed: Option<u64>,
         basis: Option<usize>,
     ) -> anyhow::Result<Self> {
-        let (skill, what, make) = Self::factory(plant, model, basis)?;
+        let (skill, what, make) = Self::factory(plant, model, seed, basis)?;
         Ok(Self {
             skill,
             what,
@@ -54,6 +56,7 @@ impl PlantRunner {
     pub fn factory(
         plant: PlantKind,
         model: Option<AffettoModel>,
+        seed: Option<u64>,
         basis: Option<usize>,
     ) -> anyhow::Result<(
         &'static SkillDef,
@@ -64,16 +67,22 @@ impl PlantRunner {
             model.is_none() || plant.default_skill() == "affetto",
             "--model is Affetto's (--plant affetto or affetto-udp), not {plant}'s"
         );
+        anyhow::ensure!(
+            seed.is_none() || plant == PlantKind::Affetto,
+            "--plant-seed seeds the simulated Affetto (--plant affetto), not {plant}"
+        );
         let skill = skills::for_plant(plant)?;
         let model = model.unwrap_or_default();
         let mut config = PlantConfig::of(plant);
         if let Some(arm) = config.affetto_arm_mut() {
             arm.model = model;
+            arm.seed = seed;
         }
-        let what = match plant {
-            PlantKind::Affetto => format!("affetto, {model} model"),
-            PlantKind::AffettoUdp => format!("affetto-udp, the {model} model's PIDF gains"),
-            other => other.to_string(),
+        let what = match (plant, seed) {
+            (PlantKind::Affetto, Some(s)) => format!("affetto, {model} model, plant seed {s}"),
+            (PlantKind::Affetto, None) => format!("affetto, {model} model"),
+            (PlantKind::AffettoUdp, _) => format!("affetto-udp, the {model} model's PIDF gains"),
+            (other, _) => other.to_string(),
         };
         Ok((skill, what, local::factory(&config, skill.dmp(basis))?))
     }

@@ -25,6 +25,9 @@ pub struct PlantArgs {
     /// PIDF gains; affetto-udp: whose PIDF gains the edge runs [default: flow].
     #[arg(long)]
     model: Option<AffettoModel>,
+    /// affetto: the seed of the simulated arm's noise and delays [default: 1].
+    #[arg(long, value_name = "S")]
+    plant_seed: Option<u64>,
     /// Output directory [default: out/plant].
     #[arg(long, default_value = "out/plant")]
     out: PathBuf,
@@ -37,7 +40,7 @@ impl PlantArgs {
             skill,
             what,
             mut runner,
-        } = super::PlantRunner::new(self.plant, self.model, None)?;
+        } = super::PlantRunner::new(self.plant, self.model, self.plant_seed, None)?;
         let tasks = (skill.test_set)().len();
         eprintln!("plant: {what}, {tasks} test tasks × 3 rollouts, then the delay probe");
         let report = plant::run(skill, &what, runner.as_mut(), &|r| {

@@ -45,11 +45,20 @@ pub struct AffettoConfig {
     /// `flow` [`PidfGains::default`], `smooth` [`PidfGains::smooth`]).
     #[serde(default)]
     pub pidf: Option<PidfGains>,
+    /// The seed of the simulated arm's noise and delays; absent: 1. Two
+    /// seeds are two draws of the same arm (two simulated edges that share a
+    /// memory, or how far a result scatters). Refused for the robot
+    /// (`affetto-udp`), which has none.
+    #[serde(default)]
+    pub seed: Option<u64>,
 }
 
 fn default_control_hz() -> f64 {
     30.0
 }
+
+/// The simulated arm's seed when none is given.
+pub const DEFAULT_SEED: u64 = 1;
 
 impl Default for AffettoConfig {
     fn default() -> Self {
@@ -57,6 +66,7 @@ impl Default for AffettoConfig {
             model: AffettoModel::default(),
             control_hz: default_control_hz(),
             pidf: None,
+            seed: None,
         }
     }
 }
@@ -91,6 +101,7 @@ impl TryFrom<&AffettoConfig> for AffettoRobot {
         AffettoRobot::new(
             AffettoParams {
                 control_period_s: 1.0 / c.control_hz,
+                seed: c.seed.unwrap_or(DEFAULT_SEED),
                 ..AffettoParams::of_model(c.model)
             },
             gains,
@@ -117,6 +128,12 @@ impl TryFrom<&AffettoUdpConfig> for AffettoHardware {
 
     /// The robot behind UDP; an error names the field (under `arm.`).
     fn try_from(c: &AffettoUdpConfig) -> Result<Self, ConfigError> {
+        if c.arm.seed.is_some() {
+            return Err(ConfigError::new(
+                "arm.seed",
+                "seeds the simulated arm's noise; the robot has none".into(),
+            ));
+        }
         if c.udp.sensor_timeout_ms == 0 {
             return Err(ConfigError::new(
                 "udp.sensor_timeout_ms",
