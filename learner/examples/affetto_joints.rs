@@ -5,7 +5,9 @@
 //!    1.6 s): 8 pulse / zero pairs in the probe's order, averaged; the peak
 //!    of Δu_j (kPa) and of Δq_j (%), the lag between the two peaks, the
 //!    deconvolved peak of [`pulse_delay`] for that joint, and Δq_j after the
-//!    pulse has passed (a step that stays: stiction holding the new pose).
+//!    pulse has passed (a step that stays: stiction holding the new pose);
+//!    then every joint's Δq_i for each joint's pulse (the coupling a
+//!    diagonal ILC gain ignores).
 //! 2. The skill's ILC (its law, gains and probe delay) on one task from zero
 //!    feed-forward for a fixed number of rollouts, each rollout's MSE split
 //!    by joint (%²).
@@ -97,6 +99,7 @@ fn main() -> anyhow::Result<()> {
     let max = (spec.ilc.max_delay_s / period).round() as usize;
     println!("{model} model; pulse on one joint at a time, {PAIRS} pairs on shape #50 at 1.6 s");
     println!("joint  Δu peak (kPa)  Δq peak (%)  lag of the peaks (ms)  deconvolved peak (ms)  Δq at the end (%)");
+    let mut coupling = Vec::with_capacity(spec.dof);
     for j in 0..spec.dof {
         let mut pulse = zero.clone();
         pulse.of_dof_mut(j)[spec.dmp.basis / 2] = PULSE * spec.dmp.k_s;
@@ -137,6 +140,23 @@ fn main() -> anyhow::Result<()> {
             deconvolved,
             dq(n - 1)
         );
+        // Every joint's answer to joint j's pulse: the signed Δq_i of
+        // largest magnitude, %.
+        coupling.push(
+            (0..spec.dof)
+                .map(|i| {
+                    let d = |t: usize| w * (b.q.at(i, t) - a.q.at(i, t));
+                    d((0..n)
+                        .max_by(|&x, &y| d(x).abs().total_cmp(&d(y).abs()))
+                        .unwrap_or(0))
+                })
+                .collect::<Vec<f64>>(),
+        );
+    }
+    println!("\nΔq_i peak (%, signed) for a pulse on joint j: row j, column i");
+    for (j, row) in coupling.iter().enumerate() {
+        let cells: Vec<String> = row.iter().map(|x| format!("{x:7.2}")).collect();
+        println!("{j:<6} {}", cells.join(" "));
     }
 
     // 2. The skill's ILC, each rollout's MSE by joint.

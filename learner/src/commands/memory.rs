@@ -94,7 +94,8 @@ impl MemoryArgs {
             PlantKind::Affetto => &FIG9,
             other => anyhow::bail!("--plant is arm2 or affetto (in process), not {other}"),
         };
-        let (skill, what, runners) = super::PlantRunner::factory(self.plant, self.model, None, None)?;
+        let (skill, what, runners) =
+            super::PlantRunner::factory(self.plant, self.model, None, None)?;
         let threads = self
             .threads
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));
