@@ -366,6 +366,21 @@ mod tests {
         )
         .expect("valid");
         assert_eq!(c.plant.affetto_arm().expect("affetto").seed, Some(7));
+        let c = EdgeConfig::from_toml(
+            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\nstart_integrator = \"mean\"\n[zenoh]\n",
+            "x.toml",
+        )
+        .expect("valid");
+        assert_eq!(
+            c.plant.affetto_arm().expect("affetto").start_integrator,
+            skillmem_robots::robot::affetto::StartIntegrator::Mean
+        );
+        let e = EdgeConfig::from_toml(
+            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\nstart_integrator = \"reset\"\n[zenoh]\n",
+            "x.toml",
+        )
+        .expect_err("unknown rule");
+        assert!(e.to_string().contains("start_integrator"), "{e}");
         let e = EdgeConfig::from_toml(
             "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\nmodel = \"stiff\"\n[zenoh]\n",
             "x.toml",

@@ -101,6 +101,11 @@ pub struct BootstrapArgs {
     /// fig9: the simulated Affetto's pneumatics, flow or smooth [default: flow].
     #[arg(long)]
     model: Option<skillmem_robots::plant::affetto::AffettoModel>,
+    /// fig9: what the PIDF's integrator starts each rollout with, carry (as
+    /// homing left it) or mean (the running mean of where homing left it)
+    /// [default: carry].
+    #[arg(long, value_name = "RULE")]
+    start_integrator: Option<skillmem_robots::robot::affetto::StartIntegrator>,
     /// Edge processes to run the rollouts on (0: in this process).
     #[arg(long, default_value_t = 0)]
     edges: usize,
@@ -147,6 +152,7 @@ impl BootstrapArgs {
             floor_margin,
             legacy_stop,
             model,
+            start_integrator,
             edges,
             port,
             edge_bin,
@@ -213,6 +219,21 @@ impl BootstrapArgs {
             );
             if let Some(arm) = plant_config.affetto_arm_mut() {
                 arm.model = m;
+            }
+        }
+        anyhow::ensure!(
+            start_integrator.is_none() || skill.plant == PlantKind::Affetto,
+            "--start-integrator is the simulated Affetto's; {} runs on {}",
+            figure.name,
+            skill.plant
+        );
+        if let Some(rule) = start_integrator {
+            anyhow::ensure!(
+                edges == 0,
+                "--start-integrator runs in this process; spawned edges (--edges) take [plant] start_integrator"
+            );
+            if let Some(arm) = plant_config.affetto_arm_mut() {
+                arm.start_integrator = rule;
             }
         }
         let out = out.unwrap_or_else(|| PathBuf::from("out").join(figure.name));
@@ -299,12 +320,13 @@ impl BootstrapArgs {
         // oracle spec (law, gains, window, DMP, delay method, probe), the plant's
         // model and PID law, the edges and this build's version.
         let oracle_key = format!(
-        "{} oracle v2, {} replays ({}): {:?}; Affetto model {:?}, derivative {:?}, {edges} edges{}",
+        "{} oracle v2, {} replays ({}): {:?}; Affetto model {:?}, start integrator {:?}, derivative {:?}, {edges} edges{}",
         figure.name,
         bootstrap::ORACLE_REPLAYS,
         env!("CARGO_PKG_VERSION"),
         bootstrap::oracle_spec(figure, config.law, config.ilc_gain_scale, config.basis),
         plant_config.affetto_arm().map(|a| a.model).unwrap_or_default(),
+        plant_config.affetto_arm().map(|a| a.start_integrator).unwrap_or_default(),
         match plant_config {
             PlantConfig::Arm2(arm) => arm.derivative,
             _ => Default::default(),

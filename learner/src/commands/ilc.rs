@@ -7,7 +7,6 @@ use skillmem_lab::experiment::ilc;
 use skillmem_lab::lifted::LiftedGains;
 use skillmem_lab::optimize::IlcLaw;
 use skillmem_robots::kind::PlantKind;
-use skillmem_robots::plant::affetto::AffettoModel;
 use skillmem_robots::robot::shapes::ShapeFamily;
 use skillmem_shared::task::Task;
 
@@ -40,14 +39,8 @@ pub struct IlcArgs {
     /// The plant: arm2, affetto or affetto-udp.
     #[arg(long)]
     plant: PlantKind,
-    /// affetto: the simulated arm's pneumatics and its PIDF gains, flow or
-    /// smooth [default: flow].
-    #[arg(long)]
-    model: Option<AffettoModel>,
-    /// affetto: the seed of the simulated arm's noise and delays, e.g. to
-    /// see how far a run scatters from draw to draw [default: 1].
-    #[arg(long, value_name = "S")]
-    plant_seed: Option<u64>,
+    #[command(flatten)]
+    arm: super::ArmArgs,
     /// Shape index #1..#100.
     #[arg(long)]
     shape: usize,
@@ -107,12 +100,7 @@ impl IlcArgs {
             skill,
             what,
             mut runner,
-        } = super::PlantRunner::new(
-            self.plant,
-            self.model,
-            self.plant_seed,
-            self.basis.map(usize::from),
-        )?;
+        } = super::PlantRunner::new(self.plant, self.arm, self.basis.map(usize::from))?;
         let second = if affetto {
             anyhow::ensure!(
                 self.load.is_none(),

@@ -95,7 +95,7 @@ impl MemoryArgs {
             other => anyhow::bail!("--plant is arm2 or affetto (in process), not {other}"),
         };
         let (skill, what, runners) =
-            super::PlantRunner::factory(self.plant, self.model, None, None)?;
+            super::PlantRunner::factory(self.plant, super::ArmArgs::model(self.model), None)?;
         let threads = self
             .threads
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));

@@ -21,10 +21,10 @@ use skillmem_lab::runner::RolloutRunner;
 use skillmem_lab::skills::{self, SkillDef};
 use skillmem_robots::kind::{PlantConfig, PlantKind};
 use skillmem_robots::plant::affetto::AffettoModel;
+use skillmem_robots::robot::affetto::StartIntegrator;
 
-/// One in-process runner of `plant`'s skill, with Affetto's `model` (its
-/// pneumatics, and its PIDF gains for `affetto-udp` too) and the simulated
-/// arm's `seed`; also what it is, in words, for reports.
+/// One in-process runner of `plant`'s skill, with the simulated Affetto's
+/// settings ([`ArmArgs`]); also what it is, in words, for reports.
 pub struct PlantRunner {
     /// The plant's skill.
     pub skill: &'static SkillDef,
@@ -34,17 +34,90 @@ pub struct PlantRunner {
     pub runner: Box<dyn RolloutRunner + Send>,
 }
 
+/// The simulated Affetto's settings a command may change, each refused for
+/// a plant it does not apply to.
+#[derive(clap::Args, Clone, Copy, Debug, Default)]
+pub struct ArmArgs {
+    /// affetto: the simulated arm's pneumatics and its PIDF gains, flow or
+    /// smooth; affetto-udp: whose PIDF gains the edge runs [default: flow].
+    #[arg(long)]
+    pub model: Option<AffettoModel>,
+    /// affetto: the seed of the simulated arm's noise and delays, e.g. to
+    /// see how far a run scatters from draw to draw [default: 1].
+    #[arg(long, value_name = "S")]
+    pub plant_seed: Option<u64>,
+    /// affetto: what the PIDF's integrator starts each rollout with, carry
+    /// (as homing left it) or mean (the running mean of where homing left
+    /// it: a more repeatable start) [default: carry].
+    #[arg(long, value_name = "RULE")]
+    pub start_integrator: Option<StartIntegrator>,
+}
+
+impl ArmArgs {
+    /// Only `model`.
+    #[must_use]
+    pub fn model(model: Option<AffettoModel>) -> Self {
+        Self {
+            model,
+            ..Self::default()
+        }
+    }
+
+    /// Refuses a setting `plant` does not have.
+    pub fn check(&self, plant: PlantKind) -> anyhow::Result<()> {
+        anyhow::ensure!(
+            self.model.is_none() || plant.default_skill() == "affetto",
+            "--model is Affetto's (--plant affetto or affetto-udp), not {plant}'s"
+        );
+        anyhow::ensure!(
+            self.plant_seed.is_none() || plant == PlantKind::Affetto,
+            "--plant-seed seeds the simulated Affetto (--plant affetto), not {plant}"
+        );
+        anyhow::ensure!(
+            self.start_integrator.is_none() || plant == PlantKind::Affetto,
+            "--start-integrator is the simulated Affetto's (--plant affetto; an \
+             affetto-udp edge takes [plant.arm] start_integrator), not {plant}'s"
+        );
+        Ok(())
+    }
+
+    /// Applies the settings to `config` (after [`ArmArgs::check`]).
+    pub fn apply(&self, config: &mut PlantConfig) {
+        if let Some(arm) = config.affetto_arm_mut() {
+            arm.model = self.model.unwrap_or_default();
+            arm.seed = self.plant_seed;
+            if let Some(rule) = self.start_integrator {
+                arm.start_integrator = rule;
+            }
+        }
+    }
+
+    /// "affetto, flow model, plant seed 2" and the like.
+    #[must_use]
+    pub fn describe(&self, plant: PlantKind) -> String {
+        let model = self.model.unwrap_or_default();
+        match plant {
+            PlantKind::Affetto => {
+                let mut what = format!("affetto, {model} model");
+                if let Some(s) = self.plant_seed {
+                    what.push_str(&format!(", plant seed {s}"));
+                }
+                if let Some(r) = self.start_integrator {
+                    what.push_str(&format!(", start integrator {r}"));
+                }
+                what
+            }
+            PlantKind::AffettoUdp => format!("affetto-udp, the {model} model's PIDF gains"),
+            other => other.to_string(),
+        }
+    }
+}
+
 impl PlantRunner {
-    /// The runner of `plant` (`model` and `seed` are refused for a plant
-    /// other than Affetto's, `seed` for the robot), decoding θ with the
-    /// skill's DMP or `basis` functions per DOF.
-    pub fn new(
-        plant: PlantKind,
-        model: Option<AffettoModel>,
-        seed: Option<u64>,
-        basis: Option<usize>,
-    ) -> anyhow::Result<Self> {
-        let (skill, what, make) = Self::factory(plant, model, seed, basis)?;
+    /// The runner of `plant` with `arm`'s settings ([`ArmArgs::check`]),
+    /// decoding θ with the skill's DMP or `basis` functions per DOF.
+    pub fn new(plant: PlantKind, arm: ArmArgs, basis: Option<usize>) -> anyhow::Result<Self> {
+        let (skill, what, make) = Self::factory(plant, arm, basis)?;
         Ok(Self {
             skill,
             what,
@@ -55,36 +128,22 @@ impl PlantRunner {
     /// [`PlantRunner::new`]'s parts, with a factory of runners (one per thread).
     pub fn factory(
         plant: PlantKind,
-        model: Option<AffettoModel>,
-        seed: Option<u64>,
+        arm: ArmArgs,
         basis: Option<usize>,
     ) -> anyhow::Result<(
         &'static SkillDef,
         String,
         Box<local::RunnerFactory<'static>>,
     )> {
-        anyhow::ensure!(
-            model.is_none() || plant.default_skill() == "affetto",
-            "--model is Affetto's (--plant affetto or affetto-udp), not {plant}'s"
-        );
-        anyhow::ensure!(
-            seed.is_none() || plant == PlantKind::Affetto,
-            "--plant-seed seeds the simulated Affetto (--plant affetto), not {plant}"
-        );
+        arm.check(plant)?;
         let skill = skills::for_plant(plant)?;
-        let model = model.unwrap_or_default();
         let mut config = PlantConfig::of(plant);
-        if let Some(arm) = config.affetto_arm_mut() {
-            arm.model = model;
-            arm.seed = seed;
-        }
-        let what = match (plant, seed) {
-            (PlantKind::Affetto, Some(s)) => format!("affetto, {model} model, plant seed {s}"),
-            (PlantKind::Affetto, None) => format!("affetto, {model} model"),
-            (PlantKind::AffettoUdp, _) => format!("affetto-udp, the {model} model's PIDF gains"),
-            (other, _) => other.to_string(),
-        };
-        Ok((skill, what, local::factory(&config, skill.dmp(basis))?))
+        arm.apply(&mut config);
+        Ok((
+            skill,
+            arm.describe(plant),
+            local::factory(&config, skill.dmp(basis))?,
+        ))
     }
 }
 

@@ -6,7 +6,6 @@ use std::path::PathBuf;
 use anyhow::Context;
 use skillmem_lab::experiment::plant;
 use skillmem_robots::kind::PlantKind;
-use skillmem_robots::plant::affetto::AffettoModel;
 
 /// How hard a plant is, on its skill's test set: feedback-only MSE,
 /// rollout-to-rollout scatter, oscillation, and the skill's probe delay.
@@ -21,13 +20,8 @@ pub struct PlantArgs {
     /// The plant: affetto, affetto-udp or arm2.
     #[arg(long, default_value_t = PlantKind::Affetto)]
     plant: PlantKind,
-    /// affetto: the simulated arm's pneumatics, flow or smooth, and its
-    /// PIDF gains; affetto-udp: whose PIDF gains the edge runs [default: flow].
-    #[arg(long)]
-    model: Option<AffettoModel>,
-    /// affetto: the seed of the simulated arm's noise and delays [default: 1].
-    #[arg(long, value_name = "S")]
-    plant_seed: Option<u64>,
+    #[command(flatten)]
+    arm: super::ArmArgs,
     /// Output directory [default: out/plant].
     #[arg(long, default_value = "out/plant")]
     out: PathBuf,
@@ -40,7 +34,7 @@ impl PlantArgs {
             skill,
             what,
             mut runner,
-        } = super::PlantRunner::new(self.plant, self.model, self.plant_seed, None)?;
+        } = super::PlantRunner::new(self.plant, self.arm, None)?;
         let tasks = (skill.test_set)().len();
         eprintln!("plant: {what}, {tasks} test tasks × 3 rollouts, then the delay probe");
         let report = plant::run(skill, &what, runner.as_mut(), &|r| {

@@ -237,6 +237,18 @@ impl Pidf {
         self.sum = [0.0; N_JOINTS];
     }
 
+    /// The integrator's sum Σ (q̃ − q) per joint, % · tick.
+    #[must_use]
+    pub fn integral_sum(&self) -> [f64; N_JOINTS] {
+        self.sum
+    }
+
+    /// Sets the integrator's sum Σ per joint (% · tick; clamped to
+    /// `i_limit` at the next tick as any sum is).
+    pub fn set_integral_sum(&mut self, sum: [f64; N_JOINTS]) {
+        self.sum = sum;
+    }
+
     /// The integral term `k_I Σ` per joint (kPa).
     pub fn integral_kpa(&self) -> [f64; N_JOINTS] {
         std::array::from_fn(|j| sat(self.gains.ki[j] * self.sum[j]))
@@ -335,6 +347,11 @@ impl PidfController {
     #[must_use]
     pub fn pidf(&self) -> &Pidf {
         &self.pidf
+    }
+
+    /// The PIDF itself, to change its state (the station's start integrator).
+    pub fn pidf_mut(&mut self) -> &mut Pidf {
+        &mut self.pidf
     }
 }
 

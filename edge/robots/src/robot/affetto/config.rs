@@ -7,6 +7,8 @@
 //! kind = "affetto"
 //! model = "flow"         # or "smooth": the simulated pneumatics and their PIDF gains
 //! control_hz = 30        # the PIDF's rate (Affetto's library: 30 Hz)
+//! seed = 1               # the simulated noise and delays (simulation only)
+//! start_integrator = "carry"  # or "mean": what the PIDF's integrator starts a rollout with
 //! [plant.pidf]           # per joint (6 values each); absent: the model's gains
 //! kp = [3, 3, 3, 3, 3, 3]
 //! ```
@@ -24,7 +26,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{AffettoHardware, AffettoRobot};
+use super::{AffettoHardware, AffettoRobot, StartIntegrator};
 use crate::control::pidf::PidfGains;
 use crate::kind::ConfigError;
 use crate::plant::affetto::udp::UdpSettings;
@@ -51,6 +53,11 @@ pub struct AffettoConfig {
     /// (`affetto-udp`), which has none.
     #[serde(default)]
     pub seed: Option<u64>,
+    /// What the PIDF's integrator starts each rollout with: `"carry"` (as
+    /// homing left it, the default) or `"mean"` (the running mean of where
+    /// homing left it; `start_integrator` module doc).
+    #[serde(default)]
+    pub start_integrator: StartIntegrator,
 }
 
 fn default_control_hz() -> f64 {
@@ -67,6 +74,7 @@ impl Default for AffettoConfig {
             control_hz: default_control_hz(),
             pidf: None,
             seed: None,
+            start_integrator: StartIntegrator::Carry,
         }
     }
 }
@@ -98,7 +106,7 @@ impl TryFrom<&AffettoConfig> for AffettoRobot {
         let pidf = |e: &dyn std::fmt::Display| ConfigError::new("pidf", e.to_string());
         let gains = c.pidf_gains();
         gains.validate().map_err(|e| pidf(&e))?;
-        AffettoRobot::new(
+        let mut robot = AffettoRobot::new(
             AffettoParams {
                 control_period_s: 1.0 / c.control_hz,
                 seed: c.seed.unwrap_or(DEFAULT_SEED),
@@ -106,7 +114,9 @@ impl TryFrom<&AffettoConfig> for AffettoRobot {
             },
             gains,
         )
-        .map_err(|e| pidf(&e))
+        .map_err(|e| pidf(&e))?;
+        robot.homing.integrator = c.start_integrator;
+        Ok(robot)
     }
 }
 

@@ -24,9 +24,11 @@ pub mod config;
 mod hardware;
 pub mod ik;
 pub mod path;
+pub mod start_integrator;
 mod station;
 
 pub use hardware::AffettoHardware;
+pub use start_integrator::StartIntegrator;
 pub use station::{AffettoSetup, AffettoStation, Homing, StationPlant};
 
 use skillmem_shared::signal::Signal;

@@ -6,7 +6,9 @@
 //! [`Homing::ramp_s`], then holds q̃(0) for [`Homing::settle_s`], with zero
 //! feed-forward; only then do the rollout's ticks begin. The PIDF is never
 //! reset between rollouts (its integrator keeps holding the arm against
-//! gravity, as on the robot), only when the station is made. The record's stats report the
+//! gravity, as on the robot), only when the station is made; at the end of
+//! homing [`Homing::integrator`] decides what its integrator starts the
+//! rollout with ([`super::start_integrator`]). The record's stats report the
 //! homing ticks and the RMS error left at its end. Between rollouts the PIDF
 //! holds the last pose — or, before the plant has reported any (a robot that
 //! is not up yet), keeps every valve vented and then holds where it first
@@ -14,6 +16,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::start_integrator::{StartIntegrator, StartState};
 use crate::control::pidf::PidfController;
 use crate::control::FeedbackController;
 use crate::plant::affetto::chain::NJ;
@@ -32,6 +35,9 @@ pub struct Homing {
     pub ramp_s: f64,
     /// Hold at q̃(0) before the rollout, s.
     pub settle_s: f64,
+    /// What the PIDF's integrator starts the rollout with.
+    #[serde(default)]
+    pub integrator: StartIntegrator,
 }
 
 impl Default for Homing {
@@ -39,6 +45,7 @@ impl Default for Homing {
         Self {
             ramp_s: 1.5,
             settle_s: 1.0,
+            integrator: StartIntegrator::Carry,
         }
     }
 }
@@ -72,6 +79,11 @@ pub struct AffettoStation<P: Plant = AffettoSim> {
     zero: [f64; NJ],
     u_fb: [f64; NJ],
     command: [f64; N_CHAMBERS],
+    integrator: StartIntegrator,
+    start: StartState<NJ>,
+    /// The integral sums (% · tick) the last homing left and the rollout
+    /// started with.
+    last_start: ([f64; NJ], [f64; NJ]),
 }
 
 /// What a plant of this station offers beyond [`Plant`].
@@ -128,12 +140,22 @@ impl<P: Plant + StationPlant> AffettoStation<P> {
             zero: [0.0; NJ],
             u_fb: [0.0; NJ],
             command: [0.0; N_CHAMBERS],
+            integrator: homing.integrator,
+            start: StartState::default(),
+            last_start: ([0.0; NJ], [0.0; NJ]),
         }
     }
 
     /// The plant.
     pub fn plant(&self) -> &P {
         &self.plant
+    }
+
+    /// The PIDF's integral sums per joint (% · tick) that the last homing
+    /// left, and that the last rollout started with ([`Homing::integrator`]).
+    #[must_use]
+    pub fn last_start_integral(&self) -> ([f64; NJ], [f64; NJ]) {
+        self.last_start
     }
 
     /// One PIDF tick towards `self.q_ref` with zero feed-forward.
@@ -193,6 +215,11 @@ impl<P: Plant + StationPlant + Send + 'static> Station for AffettoStation<P> {
                     stats.homing_ticks = k;
                     stats.homing_rms = (sq / NJ as f64).sqrt();
                     stats.plant_delay_s = self.plant.delay_s();
+                    let pidf = self.pidf.pidf_mut();
+                    let left = pidf.integral_sum();
+                    let sum = self.start.start(self.integrator, left, &self.to);
+                    pidf.set_integral_sum(sum);
+                    self.last_start = (left, sum);
                     self.phase = Phase::Playing;
                 } else {
                     self.phase = Phase::Homing { k };
