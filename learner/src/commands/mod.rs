@@ -46,9 +46,9 @@ pub struct ArmArgs {
     /// see how far a run scatters from draw to draw [default: 1].
     #[arg(long, value_name = "S")]
     pub plant_seed: Option<u64>,
-    /// affetto: what the PIDF's integrator starts each rollout with, carry
-    /// (as homing left it) or mean (the running mean of where homing left
-    /// it: a more repeatable start) [default: carry].
+    /// affetto, affetto-udp: what the PIDF's integrator starts each rollout
+    /// with, carry (as homing left it) or mean (the running mean of where
+    /// homing left it: a more repeatable start) [default: carry].
     #[arg(long, value_name = "RULE")]
     pub start_integrator: Option<StartIntegrator>,
 }
@@ -74,9 +74,8 @@ impl ArmArgs {
             "--plant-seed seeds the simulated Affetto (--plant affetto), not {plant}"
         );
         anyhow::ensure!(
-            self.start_integrator.is_none() || plant == PlantKind::Affetto,
-            "--start-integrator is the simulated Affetto's (--plant affetto; an \
-             affetto-udp edge takes [plant.arm] start_integrator), not {plant}'s"
+            self.start_integrator.is_none() || plant.default_skill() == "affetto",
+            "--start-integrator is Affetto's (--plant affetto or affetto-udp), not {plant}'s"
         );
         Ok(())
     }
@@ -107,7 +106,13 @@ impl ArmArgs {
                 }
                 what
             }
-            PlantKind::AffettoUdp => format!("affetto-udp, the {model} model's PIDF gains"),
+            PlantKind::AffettoUdp => {
+                let mut what = format!("affetto-udp, the {model} model's PIDF gains");
+                if let Some(r) = self.start_integrator {
+                    what.push_str(&format!(", start integrator {r}"));
+                }
+                what
+            }
             other => other.to_string(),
         }
     }
