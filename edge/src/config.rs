@@ -22,7 +22,8 @@
 //!
 //! `[plant]` holds the settings of its `kind`, each robot's own type
 //! (`skillmem_robots::robot::arm2::config`, `…::affetto::config`: the
-//! simulated arm's `model`, `control_hz`, `seed` and `[plant.pidf]`; the robot's
+//! simulated arm's `model`, `control_hz`, `seed`, `start_integrator` and
+//! `[plant.pidf]`; the robot's
 //! `[plant.arm]` and `[plant.udp]`); deploy/ has one file per plant.
 //!
 //! Parsed into [`RawEdgeConfig`] (mirrors the file, unknown fields rejected),

@@ -98,14 +98,10 @@ pub struct BootstrapArgs {
     /// --patience, --min-gain and --floor-margin apply after it.
     #[arg(long)]
     legacy_stop: bool,
-    /// fig9: the simulated Affetto's pneumatics, flow or smooth [default: flow].
-    #[arg(long)]
-    model: Option<skillmem_robots::plant::affetto::AffettoModel>,
-    /// fig9: what the PIDF's integrator starts each rollout with, carry (as
-    /// homing left it) or mean (the running mean of where homing left it)
-    /// [default: carry].
-    #[arg(long, value_name = "RULE")]
-    start_integrator: Option<skillmem_robots::robot::affetto::StartIntegrator>,
+    /// fig9: the simulated Affetto's settings (in this process; spawned
+    /// edges run their own default plant).
+    #[command(flatten)]
+    arm: super::ArmArgs,
     /// Edge processes to run the rollouts on (0: in this process).
     #[arg(long, default_value_t = 0)]
     edges: usize,
@@ -151,8 +147,7 @@ impl BootstrapArgs {
             basis,
             floor_margin,
             legacy_stop,
-            model,
-            start_integrator,
+            arm,
             edges,
             port,
             edge_bin,
@@ -202,40 +197,16 @@ impl BootstrapArgs {
             )?),
             None => None,
         };
+        arm.check(skill.plant)?;
         anyhow::ensure!(
-            model.is_none() || skill.plant == PlantKind::Affetto,
-            "--model is the simulated Affetto's; {} runs on {}",
-            figure.name,
-            skill.plant
+            edges == 0 || !arm.any(),
+            "--model, --plant-seed and --start-integrator run in this process; spawned edges (--edges) run their own default plant"
         );
         let mut plant_config = PlantConfig::of(skill.plant);
         if let (Some(d), PlantConfig::Arm2(arm)) = (derivative, &mut plant_config) {
             arm.derivative = d.into();
         }
-        if let Some(m) = model {
-            anyhow::ensure!(
-                edges == 0,
-                "--model runs in this process; spawned edges (--edges) run their own default plant"
-            );
-            if let Some(arm) = plant_config.affetto_arm_mut() {
-                arm.model = m;
-            }
-        }
-        anyhow::ensure!(
-            start_integrator.is_none() || skill.plant == PlantKind::Affetto,
-            "--start-integrator is the simulated Affetto's; {} runs on {}",
-            figure.name,
-            skill.plant
-        );
-        if let Some(rule) = start_integrator {
-            anyhow::ensure!(
-                edges == 0,
-                "--start-integrator runs in this process; spawned edges (--edges) take [plant] start_integrator"
-            );
-            if let Some(arm) = plant_config.affetto_arm_mut() {
-                arm.start_integrator = rule;
-            }
-        }
+        arm.apply(&mut plant_config);
         let out = out.unwrap_or_else(|| PathBuf::from("out").join(figure.name));
         let threads = threads
             .unwrap_or_else(|| {
@@ -320,21 +291,20 @@ impl BootstrapArgs {
         // oracle spec (law, gains, window, DMP, delay method, probe), the plant's
         // model and PID law, the edges and this build's version.
         let oracle_key = format!(
-        "{} oracle v2, {} replays ({}): {:?}; Affetto model {:?}, start integrator {:?}, derivative {:?}, {edges} edges{}",
-        figure.name,
-        bootstrap::ORACLE_REPLAYS,
-        env!("CARGO_PKG_VERSION"),
-        bootstrap::oracle_spec(figure, config.law, config.ilc_gain_scale, config.basis),
-        plant_config.affetto_arm().map(|a| a.model).unwrap_or_default(),
-        plant_config.affetto_arm().map(|a| a.start_integrator).unwrap_or_default(),
-        match plant_config {
-            PlantConfig::Arm2(arm) => arm.derivative,
-            _ => Default::default(),
-        },
-        edge_bin
-            .as_ref()
-            .map_or(String::new(), |p| format!(" ({})", p.display())),
-    );
+            "{} oracle v2, {} replays ({}): {:?}; Affetto {:?}, derivative {:?}, {edges} edges{}",
+            figure.name,
+            bootstrap::ORACLE_REPLAYS,
+            env!("CARGO_PKG_VERSION"),
+            bootstrap::oracle_spec(figure, config.law, config.ilc_gain_scale, config.basis),
+            plant_config.affetto_arm(),
+            match plant_config {
+                PlantConfig::Arm2(arm) => arm.derivative,
+                _ => Default::default(),
+            },
+            edge_bin
+                .as_ref()
+                .map_or(String::new(), |p| format!(" ({})", p.display())),
+        );
         let oracle = bootstrap::oracle_cached(
             figure,
             &config,

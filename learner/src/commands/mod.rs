@@ -63,6 +63,12 @@ impl ArmArgs {
         }
     }
 
+    /// True when any setting is given.
+    #[must_use]
+    pub fn any(&self) -> bool {
+        self.model.is_some() || self.plant_seed.is_some() || self.start_integrator.is_some()
+    }
+
     /// Refuses a setting `plant` does not have.
     pub fn check(&self, plant: PlantKind) -> anyhow::Result<()> {
         anyhow::ensure!(
