@@ -49,11 +49,12 @@ fn the_flow_model_scatters_as_a_robot_does_and_the_smooth_one_does_not() {
             assert!(r.pidf_mse.is_finite() && r.pidf_mse < 60.0, "{r:?}");
         }
     }
-    // The smooth model's probe reads the loop's delay; on the flow model the
-    // rollout-to-rollout scatter swamps the bump's response and the probe
-    // reads 0–333 ms (docs/plant.md): not asserted until the probe is fixed.
+    // The smooth model's probe reads the loop's delay, the flow model's its
+    // pulse response's later peak (367 ms after the test set; docs/plant.md).
     let d = smooth.probe_delay_s.expect("the probe finds a peak");
     assert!((0.12..=0.32).contains(&d), "smooth: probe {d} s");
+    let d = flow.probe_delay_s.expect("the probe finds a peak");
+    assert!((0.25..=0.45).contains(&d), "flow: probe {d} s");
     let dir = std::env::temp_dir().join(format!("skillmem-plant-{}", std::process::id()));
     let md = plant::write(&AFFETTO, &flow, &dir).expect("writes");
     let csv = std::fs::read_to_string(dir.join("plant.csv")).expect("csv");

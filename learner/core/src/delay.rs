@@ -104,66 +104,80 @@ pub fn io_delay(a: &RolloutRecord, b: &RolloutRecord, max_shift: usize) -> Optio
 /// The probe's delay (control steps): the peak of the impulse response from
 /// the feed-forward change `Δu = u_b − u_a` (a bump on every joint) to the
 /// response change `Δq = q_b − q_a`, estimated per joint by ridge-regularised
-/// deconvolution and summed over the joints, each normalised to its peak:
+/// deconvolution with a causal FIR and a linear drift, and summed over the
+/// joints, each normalised to its peak:
 ///
 /// ```text
-/// ĥ_j = argmin_h Σ_t (Δq_j(t) − Σ_{k=0}^{3 d_max} h_k Δu_j(t − k))² + λ ‖h‖²,   λ = 10⁻³ · tr(XᵀX)/(3 d_max + 1)
-/// d̂   = argmax_{k ≤ d_max} Σ_j ĥ_j(k) / max_k |ĥ_j(k)|
+/// Δq_j(t) = Σ_{k=1}^{3 d_max} h_k Δu_j(t − k) + c₀ + c₁ t/n + ε
+/// (ĥ_j, ĉ) = argmin Σ_t ε² + λ ‖h‖²,   λ = 10⁻³ · tr(X_hᵀX_h)/(3 d_max)   (c not penalised)
+/// d̂ = argmax_{1 ≤ k ≤ d_max} Σ_j ĥ_j(k) / max_k |ĥ_j(k)|,   refused when d̂ = 1
 /// ```
 ///
 /// This is the lag at which the closed loop's response to a feed-forward
 /// pulse peaks, whatever the bump's width. `a` and `b` are best averages of
 /// several rollouts each ([`crate::skill::Skill::probe_delay`]): each
 /// rollout has its own transport delay, and on a moving task that alone
-/// changes q by as much as the bump does. `None` when no joint's
-/// feed-forward changed or no response peak is positive.
+/// changes q by as much as the bump does.
+///
+/// **Why causal taps and a drift.** q(t) is read before u(t) is sent, so a
+/// tap at lag 0 can only fit what is not the pulse's response. The two
+/// averages also start from different controller states (the PIDF's
+/// integrator is not reset between rollouts; with
+/// `start_integrator = "mean"` each start depends on the holds before it),
+/// and the difference of those starts is a slow drift of Δq over the whole
+/// rollout. An estimator with a lag-0 tap and only a constant offset, taken
+/// before the bump's onset, gave that drift to the first taps: on the flow
+/// model it read **0 ms** for 1 of the 9 oracle skills of fig9 with carry
+/// and 3 of 9 with mean, and those skills' ILC stalled. The drift is a
+/// nuisance regressor here, and a peak at the first causal tap, which a
+/// drift left over can make, is refused as no reading (`docs/ilc.md`,
+/// "The probe's 0 ms readings"). So a plant whose pulse response truly
+/// peaks one step after the pulse reads `None`; the Affetto plant's
+/// transport alone is two steps.
+///
+/// `None` when no joint's feed-forward changed, no response peak is
+/// positive or the peak is at the first tap.
 #[must_use]
 pub fn pulse_delay(a: &RolloutRecord, b: &RolloutRecord, max_shift: usize) -> Option<usize> {
     let (dof, n) = (a.q.channels(), a.q.len());
-    if n == 0 || b.q.len() != n || b.q.channels() != dof {
+    if n == 0 || b.q.len() != n || b.q.channels() != dof || max_shift < 2 {
         return None;
     }
     // The response outlasts d_max: fit three times as many taps, so that its
     // tail is not folded into the last ones, and look for the peak within d_max.
-    let taps = (3 * max_shift + 1).min(n);
+    // Column c < taps is the lag c + 1; the last two are the drift's.
+    let taps = (3 * max_shift).min(n - 1);
+    let cols = taps + DRIFT_TERMS;
     let mut total = vec![0.0; taps];
     let mut used = 0;
     for j in 0..dof {
         let du: Vec<f64> = (0..n)
             .map(|t| b.u_ffwd.at(j, t) - a.u_ffwd.at(j, t))
             .collect();
-        let mut dq: Vec<f64> = (0..n).map(|t| b.q.at(j, t) - a.q.at(j, t)).collect();
         if du.iter().map(|x| x * x).sum::<f64>() <= f64::MIN_POSITIVE {
             continue;
         }
-        // The rollouts start from slightly different states: take out the
-        // offset Δq has before the feed-forward changes at all.
-        let onset = du
-            .iter()
-            .position(|x| x.abs() > 1e-3 * du.iter().fold(0.0f64, |m, v| m.max(v.abs())))
-            .unwrap_or(0);
-        if onset > 0 {
-            let offset = dq[..onset].iter().sum::<f64>() / onset as f64;
-            dq.iter_mut().for_each(|x| *x -= offset);
-        }
-        let mut xtx = nalgebra::DMatrix::<f64>::zeros(taps, taps);
-        let mut xty = nalgebra::DVector::<f64>::zeros(taps);
-        for t in 0..n {
-            for k in 0..taps.min(t + 1) {
-                let xk = du[t - k];
-                xty[k] += xk * dq[t];
-                for l in 0..taps.min(t + 1) {
-                    xtx[(k, l)] += xk * du[t - l];
-                }
-            }
-        }
-        let ridge = (1e-3 * xtx.trace() / taps as f64).max(f64::MIN_POSITIVE);
+        let x = nalgebra::DMatrix::<f64>::from_fn(n, cols, |t, c| match c.checked_sub(taps) {
+            None => t.checked_sub(c + 1).map_or(0.0, |i| du[i]),
+            Some(p) => (t as f64 / n as f64).powi(p as i32),
+        });
+        let dq = nalgebra::DVector::<f64>::from_fn(n, |t, _| b.q.at(j, t) - a.q.at(j, t));
+        let mut xtx = x.tr_mul(&x);
+        let xty = x.tr_mul(&dq);
+        let trace: f64 = (0..taps).map(|k| xtx[(k, k)]).sum();
+        let ridge = (1e-3 * trace / taps as f64).max(f64::MIN_POSITIVE);
         for k in 0..taps {
             xtx[(k, k)] += ridge;
+        }
+        // The drift is not penalised; a vanishing ridge keeps the
+        // factorisation defined when it is collinear with the taps.
+        for k in taps..cols {
+            xtx[(k, k)] += 1e-12 * n as f64;
         }
         let Some(h) = xtx.cholesky().map(|c| c.solve(&xty)) else {
             continue;
         };
+        let h = h.rows(0, taps);
         let scale = h.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         if !(scale > 0.0 && scale.is_finite()) {
             continue;
@@ -176,12 +190,16 @@ pub fn pulse_delay(a: &RolloutRecord, b: &RolloutRecord, max_shift: usize) -> Op
     if used == 0 {
         return None;
     }
-    let (k, peak) = total.iter().take(max_shift + 1).enumerate().fold(
+    let (i, peak) = total.iter().take(max_shift).enumerate().fold(
         (0, f64::NEG_INFINITY),
-        |(bk, bv), (k, &v)| if v > bv { (k, v) } else { (bk, bv) },
+        |(bi, bv), (i, &v)| if v > bv { (i, v) } else { (bi, bv) },
     );
-    (peak > 0.0).then_some(k)
+    // total[i] is the lag i + 1; the first causal tap is no peak.
+    (peak > 0.0 && i > 0).then_some(i + 1)
 }
+
+/// The drift [`pulse_delay`] fits beside the pulse's response: 1 and t/n.
+const DRIFT_TERMS: usize = 2;
 
 /// Which input → output estimator a skill uses within a task.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -341,6 +359,92 @@ mod tests {
             let b = record(u1.clone(), plant(&u1));
             prop_assert_eq!(io_delay(&a, &b, 40), Some(d));
         }
+    }
+
+    /// A Gaussian bump of the middle basis function, `width` samples wide.
+    fn bump(n: usize, width: f64) -> Vec<f64> {
+        let c = n as f64 / 2.0;
+        (0..n)
+            .map(|t| (-0.5 * ((t as f64 - c) / width).powi(2)).exp())
+            .collect()
+    }
+
+    /// A pulse response that starts `d` steps after the input and peaks
+    /// `rise` steps after that (`x e^{1−x}`, `x` in units of `rise`).
+    fn respond(u: &[f64], d: usize, rise: usize, gain: f64) -> Vec<f64> {
+        let kernel: Vec<f64> = (0..60usize)
+            .map(|k| match k.checked_sub(d) {
+                Some(s) => {
+                    let x = s as f64 / rise as f64;
+                    gain * x * (1.0 - x).exp()
+                }
+                None => 0.0,
+            })
+            .collect();
+        (0..u.len())
+            .map(|t| (0..=t.min(59)).map(|k| kernel[k] * u[t - k]).sum())
+            .collect()
+    }
+
+    fn probe_pair(du: &[f64], dq: &[f64], dof: usize) -> (RolloutRecord, RolloutRecord) {
+        let n = du.len();
+        let zeros = Signal::zeros(dof, n, 0.02);
+        let rec = |u: Signal, q: Signal| RolloutRecord {
+            q_ref: Signal::zeros(dof, n, 0.02),
+            q,
+            u_ffwd: u,
+            u_fb: Signal::zeros(dof, n, 0.02),
+            pressure: None,
+            stats: skillmem_shared::rollout::RolloutStats::default(),
+        };
+        let many = |x: &[f64]| Signal::from_channels(&vec![x.to_vec(); dof], 0.02).expect("equal");
+        (rec(zeros.clone(), zeros), rec(many(du), many(dq)))
+    }
+
+    proptest! {
+        /// The probe finds the lag at which a pulse response peaks (its
+        /// transport delay plus its rise), to a step (a bump 3 steps wide
+        /// does not resolve single taps under the ridge), also when the two
+        /// averages started from different states: an offset and a drift
+        /// over the rollout. (The estimator before, with a lag-0 tap and the
+        /// offset taken before the onset, read 0 here: d = 1, rise = 1,
+        /// drift 0.6.)
+        #[test]
+        fn pulse_delay_finds_the_peak_through_an_offset_and_a_drift(
+            d in 1usize..8,
+            rise in 1usize..5,
+            gain in 0.05f64..2.0,
+            offset in -1.0f64..1.0,
+            drift in -2.0f64..2.0,
+        ) {
+            let n = 150;
+            let du = bump(n, 3.0);
+            let clean = respond(&du, d, rise, gain);
+            let scale = clean.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let dq: Vec<f64> = clean
+                .iter()
+                .enumerate()
+                .map(|(t, v)| v + scale * (offset + drift * t as f64 / n as f64))
+                .collect();
+            let (a, b) = probe_pair(&du, &dq, 2);
+            let read = pulse_delay(&a, &b, 20).expect("a peak past the first tap");
+            prop_assert!(read.abs_diff(d + rise) <= 1, "read {read}, peak at {}", d + rise);
+        }
+    }
+
+    #[test]
+    fn pulse_delay_refuses_a_peak_at_the_first_tap_and_no_change() {
+        let n = 120;
+        let du = bump(n, 3.0);
+        // Δq follows Δu one step later and decays: the peak is at tap 1.
+        let dq: Vec<f64> = (0..n).map(|t| if t > 0 { du[t - 1] } else { 0.0 }).collect();
+        let (a, b) = probe_pair(&du, &dq, 1);
+        assert_eq!(pulse_delay(&a, &b, 20), None);
+        // The same a step later is read.
+        let dq: Vec<f64> = (0..n).map(|t| if t > 1 { du[t - 2] } else { 0.0 }).collect();
+        let (a, b) = probe_pair(&du, &dq, 1);
+        assert_eq!(pulse_delay(&a, &b, 20), Some(2));
+        assert_eq!(pulse_delay(&a, &a, 20), None);
     }
 
     #[test]

@@ -48,6 +48,9 @@ pub use crate::optimize::TaskStart;
 
 /// Feed-forward bumps of a delay probe.
 const PROBE_REPEATS: usize = 8;
+/// Probes run before a skill gives up on one (each after the last gave no
+/// reading: [`pulse_delay`] refuses a peak at its first tap).
+const PROBE_ATTEMPTS: usize = 3;
 /// Height of a probe bump's basis weight in the feed-forward's units
 /// (Affetto: kPa) over `k_s`; the decoded bump peaks at about a third of it
 /// (≈ 70 kPa on the Affetto probe task). 40 and 120 left the estimate 300–333
@@ -213,7 +216,10 @@ impl Skill {
     /// with a bump of the middle basis function on every joint
     /// (`PROBE_HEIGHT`), in the order zero, bump, bump, zero, …; the delay
     /// is [`pulse_delay`] between the two averages and becomes the skill's
-    /// delay for every task. The rollouts are not part of any task's count.
+    /// delay for every task. A probe that gives no reading is run again, up
+    /// to `PROBE_ATTEMPTS` in all; after that the skill has no delay and its
+    /// tasks fall back as without a probe ([`crate::optimize`]), and the
+    /// next task probes again. The rollouts are not part of any task's count.
     /// Without the warm-up the flow model's probe read 0 ms on a fresh plant
     /// (its first rollout after rest differs from the next by more than the
     /// bump's response); with it, 333 ms, as after a test set
@@ -246,6 +252,20 @@ impl Skill {
         let Some(task) = spec.probe_task.clone() else {
             return Ok(None);
         };
+        for _ in 0..PROBE_ATTEMPTS {
+            if let Some(d) = Self::probe_once(spec, &task, runner)? {
+                return Ok(Some(d));
+            }
+        }
+        Ok(None)
+    }
+
+    /// One probe of [`Skill::probe_delay`]: its warm-up and pairs on `task`.
+    fn probe_once<R: RolloutRunner + ?Sized>(
+        spec: &SkillSpec,
+        task: &Task,
+        runner: &mut R,
+    ) -> Result<Option<DelayEstimate>, SkillError> {
         let per_dof = spec.dmp.params_per_dof();
         let zero = Theta::zeros(spec.dof, per_dof);
         let mut bump = zero.clone();
@@ -260,18 +280,18 @@ impl Skill {
         // bump, zero, … so that a drift from rollout to rollout cancels;
         // every rollout has its own transport delay, whose effect on a moving
         // task averages out while the bump's response adds up.
-        runner.rollout(&task, &zero)?;
+        runner.rollout(task, &zero)?;
         let add = |sum: &mut RolloutRecord, r: &RolloutRecord| {
             for (x, y) in sum.q.as_mut_slice().iter_mut().zip(r.q.as_slice()) {
                 *x += y;
             }
         };
-        let mut a = runner.rollout(&task, &zero)?;
-        let mut b = runner.rollout(&task, &bump)?;
+        let mut a = runner.rollout(task, &zero)?;
+        let mut b = runner.rollout(task, &bump)?;
         for i in 1..PROBE_REPEATS {
             let bump_first = i % 2 == 1;
             for bumped in [bump_first, !bump_first] {
-                let r = runner.rollout(&task, if bumped { &bump } else { &zero })?;
+                let r = runner.rollout(task, if bumped { &bump } else { &zero })?;
                 add(if bumped { &mut b } else { &mut a }, &r);
             }
         }

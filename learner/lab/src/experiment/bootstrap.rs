@@ -326,6 +326,10 @@ pub struct OracleTask {
     /// The mean MSE of [`ORACLE_REPLAYS`] more rollouts of the best θ: the
     /// MSE ILC's converged θ gives, measured as `test_mse` is (module doc).
     pub replayed: f64,
+    /// The delay its ILC used, s (on Affetto the skill's probe; absent in
+    /// caches written before it was kept).
+    #[serde(default)]
+    pub delay_s: Option<f64>,
 }
 
 /// An oracle cached on disk: the settings that made it, the test set and
@@ -408,6 +412,7 @@ pub fn oracle(
             Ok(OracleTask {
                 best: out.best_mse(),
                 replayed: replayed / ORACLE_REPLAYS as f64,
+                delay_s: Some(out.delay.seconds),
             })
         })
         .collect()
@@ -759,19 +764,20 @@ pub fn summary(result: &BootstrapResult) -> String {
         );
         let _ = writeln!(
             s,
-            "| τ | test_mse | oracle (θ* replayed) | / oracle | oracle's best of {ORACLE_MAX_ROLLOUTS} |"
+            "| τ | test_mse | oracle (θ* replayed) | / oracle | oracle's best of {ORACLE_MAX_ROLLOUTS} | oracle's delay (ms) |"
         );
-        let _ = writeln!(s, "|---|---|---|---|---|");
+        let _ = writeln!(s, "|---|---|---|---|---|---|");
         for (i, task) in test.iter().enumerate() {
             let v: Vec<f64> = result.reps.iter().map(|r| r.final_test[i]).collect();
             let t = mean(&v);
-            let (oi, ob) = result
+            let (oi, ob, od) = result
                 .oracle
                 .get(i)
-                .map_or((f64::NAN, f64::NAN), |o| (o.replayed, o.best));
+                .map_or((f64::NAN, f64::NAN, None), |o| (o.replayed, o.best, o.delay_s));
+            let delay = od.map_or(String::from("–"), |d| format!("{:.0}", d * 1e3));
             let _ = writeln!(
                 s,
-                "| {} | {t:.4e} | {oi:.4e} | {:.2} | {ob:.4e} |",
+                "| {} | {t:.4e} | {oi:.4e} | {:.2} | {ob:.4e} | {delay} |",
                 super::task_text(task),
                 t / oi
             );
