@@ -151,28 +151,32 @@ fn fig9_shows_the_bootstrapping_effect_on_affetto() {
         delays.iter().all(|d| (d - delays[0]).abs() < 1e-12),
         "{delays:?}"
     );
-    // … and it is the loop's pulse-response peak (333 ms on the flow model,
-    // `docs/plant.md`).
-    assert!((0.25..=0.4).contains(&delays[0]), "delay {} s", delays[0]);
+    // … and it is the loop's pulse-response peak (333–367 ms on the flow
+    // model with the integrator as homing left it; with the default
+    // running mean the probe scatters more, 300–467 ms over plant seeds,
+    // 433 ms here: `docs/ilc.md`, "`start_integrator = "mean"` the default").
+    assert!((0.25..=0.47).contains(&delays[0]), "delay {} s", delays[0]);
 }
 
-/// fig9's n = 20 bound against zero feed-forward: 0.44 measured (0.64
-/// without the memory's lead).
-const FIG9_N20_ZERO: f64 = 0.55;
-/// fig9's n = 20 bound against the oracle: 2.23 measured (issue 15's bound
+/// fig9's n = 20 bound against zero feed-forward: 0.324 measured (0.44 with
+/// `start_integrator = "carry"`, 0.64 without the memory's lead).
+const FIG9_N20_ZERO: f64 = 0.45;
+/// fig9's n = 20 bound against the oracle: 2.04 measured (issue 15's bound
 /// for n = 30 is 3 ×).
 const FIG9_N20_ORACLE: f64 = 2.75;
 
 /// ILC alone on the paper's tuning task (#50, T = 5 s) with the skill's
-/// settings: on the flow model (the default) to ≤ 0.3 × the PIDF-only MSE
-/// (0.235 measured), and on the smooth model with its settings before flow
-/// (k_P × 3, the paper's stop rule) to ≤ 0.05 ×.
+/// settings: on the flow model (the default) to ≤ 0.35 × the PIDF-only MSE
+/// (0.312 measured, the stall rule stopping after 7 rollouts; 20 rollouts
+/// reach 0.11; with `start_integrator = "carry"` 0.235 after 12), and on
+/// the smooth model with its settings before flow (k_P × 3, the paper's
+/// stop rule) to ≤ 0.05 ×.
 #[test]
 fn ilc_alone_on_a_5_s_affetto_task_reduces_the_pidf_error_on_either_model() {
     use skillmem_lab::experiment::bootstrap::{LEGACY_MIN_GAIN, LEGACY_PATIENCE};
     use skillmem_robots::plant::affetto::AffettoModel;
     for (model, gain, bound) in [
-        (AffettoModel::Flow, 1.0, 0.3),
+        (AffettoModel::Flow, 1.0, 0.35),
         (AffettoModel::Smooth, 3.0, 0.05),
     ] {
         let mut spec = affetto_spec(0);

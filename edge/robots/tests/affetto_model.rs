@@ -8,7 +8,7 @@ use std::borrow::Cow;
 
 use skillmem_robots::job::JobBuilder;
 use skillmem_robots::plant::affetto::AffettoModel;
-use skillmem_robots::robot::affetto::AffettoRobot;
+use skillmem_robots::robot::affetto::{AffettoRobot, StartIntegrator};
 use skillmem_robots::robot::Robot;
 use skillmem_robots::rollout::RolloutRun;
 use skillmem_robots::station::play;
@@ -62,7 +62,11 @@ fn homing_brings_the_arm_to_the_start_pose() {
 
 #[test]
 fn the_response_to_a_feed_forward_pulse_peaks_after_250_to_340_ms() {
-    let robot = AffettoRobot::of_model(AffettoModel::Smooth);
+    // The integrator as homing left it: with the default running mean each
+    // start depends on the rollouts before, and this compares the plant's
+    // answer to one pulse against one base rollout.
+    let mut robot = AffettoRobot::of_model(AffettoModel::Smooth);
+    robot.homing.integrator = StartIntegrator::Carry;
     let mut station = robot.station();
     let task = Task(vec![0.0, 26.6]);
     let reference = robot.reference(&task).expect("reachable");

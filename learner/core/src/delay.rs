@@ -437,11 +437,15 @@ mod tests {
         let n = 120;
         let du = bump(n, 3.0);
         // Δq follows Δu one step later and decays: the peak is at tap 1.
-        let dq: Vec<f64> = (0..n).map(|t| if t > 0 { du[t - 1] } else { 0.0 }).collect();
+        let dq: Vec<f64> = (0..n)
+            .map(|t| if t > 0 { du[t - 1] } else { 0.0 })
+            .collect();
         let (a, b) = probe_pair(&du, &dq, 1);
         assert_eq!(pulse_delay(&a, &b, 20), None);
         // The same a step later is read.
-        let dq: Vec<f64> = (0..n).map(|t| if t > 1 { du[t - 2] } else { 0.0 }).collect();
+        let dq: Vec<f64> = (0..n)
+            .map(|t| if t > 1 { du[t - 2] } else { 0.0 })
+            .collect();
         let (a, b) = probe_pair(&du, &dq, 1);
         assert_eq!(pulse_delay(&a, &b, 20), Some(2));
         assert_eq!(pulse_delay(&a, &a, 20), None);

@@ -47,8 +47,9 @@ pub struct ArmArgs {
     #[arg(long, value_name = "S")]
     pub plant_seed: Option<u64>,
     /// affetto, affetto-udp: what the PIDF's integrator starts each rollout
-    /// with, carry (as homing left it) or mean (the running mean of where
-    /// homing left it: a more repeatable start) [default: carry].
+    /// with, mean (the running mean of where homing left it: a more
+    /// repeatable start) or carry (as homing left it, the paper's
+    /// controller) [default: mean].
     #[arg(long, value_name = "RULE")]
     pub start_integrator: Option<StartIntegrator>,
 }

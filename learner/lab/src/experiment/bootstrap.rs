@@ -773,7 +773,9 @@ pub fn summary(result: &BootstrapResult) -> String {
             let (oi, ob, od) = result
                 .oracle
                 .get(i)
-                .map_or((f64::NAN, f64::NAN, None), |o| (o.replayed, o.best, o.delay_s));
+                .map_or((f64::NAN, f64::NAN, None), |o| {
+                    (o.replayed, o.best, o.delay_s)
+                });
             let delay = od.map_or(String::from("–"), |d| format!("{:.0}", d * 1e3));
             let _ = writeln!(
                 s,

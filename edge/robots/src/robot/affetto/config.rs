@@ -8,7 +8,7 @@
 //! model = "flow"         # or "smooth": the simulated pneumatics and their PIDF gains
 //! control_hz = 30        # the PIDF's rate (Affetto's library: 30 Hz)
 //! seed = 1               # the simulated noise and delays (simulation only)
-//! start_integrator = "carry"  # or "mean": what the PIDF's integrator starts a rollout with
+//! start_integrator = "mean"   # or "carry": what the PIDF's integrator starts a rollout with
 //! [plant.pidf]           # per joint (6 values each); absent: the model's gains
 //! kp = [3, 3, 3, 3, 3, 3]
 //! ```
@@ -53,8 +53,8 @@ pub struct AffettoConfig {
     /// (`affetto-udp`), which has none.
     #[serde(default)]
     pub seed: Option<u64>,
-    /// What the PIDF's integrator starts each rollout with: `"carry"` (as
-    /// homing left it, the default) or `"mean"` (the running mean of where
+    /// What the PIDF's integrator starts each rollout with: `"mean"` (the
+    /// running mean of where homing left it, the default) or `"carry"` (as
     /// homing left it; `start_integrator` module doc).
     #[serde(default)]
     pub start_integrator: StartIntegrator,
@@ -74,7 +74,7 @@ impl Default for AffettoConfig {
             control_hz: default_control_hz(),
             pidf: None,
             seed: None,
-            start_integrator: StartIntegrator::Carry,
+            start_integrator: StartIntegrator::default(),
         }
     }
 }

@@ -9,9 +9,10 @@
 //! (`docs/ilc.md`, "The hold before a rollout"). ILC (paper eq. 3) assumes
 //! every rollout starts from the same state.
 //!
-//! * [`StartIntegrator::Carry`]: the integrator as homing left it (the
-//!   default; what the paper's controller does).
-//! * [`StartIntegrator::Mean`]: at the end of homing the sum Σ is replaced
+//! * [`StartIntegrator::Carry`]: the integrator as homing left it (what
+//!   the paper's controller does; the default until the delay probe fitted
+//!   the drift that mean's coupled starts give its pulse pairs).
+//! * [`StartIntegrator::Mean`] (the default): at the end of homing the sum Σ is replaced
 //!   by a running mean of the sums homing has left at the same start pose,
 //!   `Σ̄_k = (1 − w) Σ̄_{k−1} + w Σ_k`, `w =` [`MEAN_WEIGHT`], so every
 //!   rollout from that pose starts with nearly the same integral, the one
@@ -39,9 +40,9 @@ pub const MEAN_WEIGHT: f64 = 0.2;
 #[serde(rename_all = "kebab-case")]
 pub enum StartIntegrator {
     /// As homing left it.
-    #[default]
     Carry,
     /// The running mean of what homing has left it at.
+    #[default]
     Mean,
 }
 

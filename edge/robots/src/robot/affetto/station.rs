@@ -45,7 +45,7 @@ impl Default for Homing {
         Self {
             ramp_s: 1.5,
             settle_s: 1.0,
-            integrator: StartIntegrator::Carry,
+            integrator: StartIntegrator::default(),
         }
     }
 }
