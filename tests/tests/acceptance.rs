@@ -285,8 +285,9 @@ fn fig8ck_twenty_samples_bring_the_hand_to_the_path() {
 /// K = 30 chosen on the tuning tasks #25 and #75; docs/ilc.md, "The DMP's
 /// basis on the smooth model") brings Affetto's 1.6 s test tasks #1, #50
 /// and #100 to ≤ 0.02 × their first (zero feed-forward) MSE within 10
-/// rollouts (measured 0.0073, 0.0099, 0.0133). With the paper's K = 20 and
-/// the skill's gains it does so on #1 and #50 (#100 stays at 0.03–0.05).
+/// rollouts (measured 0.0034, 0.0106, 0.0106; 0.0073, 0.0099, 0.0133 with
+/// `start_integrator = "carry"`). With the paper's K = 20 and the skill's
+/// gains it does so on #1 and #50 (0.0038, 0.0126; #100 stays at 0.03–0.05).
 #[test]
 fn the_lifted_law_brings_the_short_affetto_tasks_down_within_ten_rollouts() {
     use skillmem_lab::experiment::{ilc, local};

@@ -135,6 +135,9 @@ pub fn io_delay(a: &RolloutRecord, b: &RolloutRecord, max_shift: usize) -> Optio
 /// peaks one step after the pulse reads `None`; the Affetto plant's
 /// transport alone is two steps.
 ///
+/// The drift columns can take part of a response that rises slowly: a
+/// broad peak may read a step early (the tests allow one step).
+///
 /// `None` when no joint's feed-forward changed, no response peak is
 /// positive or the peak is at the first tap.
 #[must_use]
@@ -208,9 +211,10 @@ pub enum DelayMethod {
     /// [`io_delay`] between each task's first two rollouts (arm2).
     #[default]
     CrossCorrelation,
-    /// A probe per skill ([`crate::skill::Skill::probe_delay`]): the median
-    /// [`pulse_delay`] of a few feed-forward bumps on a probe task, measured
-    /// once, before the first task, and used for every task (Affetto).
+    /// A probe per skill ([`crate::skill::Skill::probe_delay`]): the
+    /// [`pulse_delay`] between the averages of a few zero and bump rollouts
+    /// on a probe task, measured before the first task (up to three probes
+    /// while one gives no reading), and used for every task (Affetto).
     Probe,
 }
 
@@ -225,7 +229,7 @@ pub enum DelaySource {
     TrackingLag,
     /// Fixed by the skill's configuration.
     Configured,
-    /// The skill's pulse probe ([`pulse_delay`], median of its repeats).
+    /// The skill's pulse probe ([`pulse_delay`] of its averaged pairs).
     Probe,
 }
 
@@ -432,11 +436,14 @@ mod tests {
         }
     }
 
+    /// A response one step after the pulse is no reading (the first causal
+    /// tap), the same two steps after it is read exactly, and no change in
+    /// the feed-forward is no reading.
     #[test]
     fn pulse_delay_refuses_a_peak_at_the_first_tap_and_no_change() {
         let n = 120;
         let du = bump(n, 3.0);
-        // Δq follows Δu one step later and decays: the peak is at tap 1.
+        // Δq is Δu one step later: the peak is at tap 1.
         let dq: Vec<f64> = (0..n)
             .map(|t| if t > 0 { du[t - 1] } else { 0.0 })
             .collect();

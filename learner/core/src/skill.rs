@@ -222,8 +222,9 @@ impl Skill {
     /// next task probes again. The rollouts are not part of any task's count.
     /// Without the warm-up the flow model's probe read 0 ms on a fresh plant
     /// (its first rollout after rest differs from the next by more than the
-    /// bump's response); with it, 333 ms, as after a test set
-    /// (`docs/plant.md`).
+    /// bump's response); with it, 333 ms on plant seed 1 (300–467 ms over
+    /// seeds; `docs/plant.md`). A probe costs 17 rollouts, a skill whose
+    /// probes all fail 51 before each of its tasks.
     pub fn probe_delay<R: RolloutRunner + ?Sized>(
         &mut self,
         runner: &mut R,

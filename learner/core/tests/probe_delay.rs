@@ -78,6 +78,8 @@ fn plant(delay: usize, acausal_rollouts: usize, coupling: f64) -> DriftingPlant 
     }
 }
 
+/// The probe reads the response's peak (d + 1, the FIR's middle tap) to the
+/// step, whatever the drift each start inherits, in one probe.
 #[test]
 fn the_probe_reads_the_peak_through_starts_that_drift() {
     let spec = affetto_spec(0);
@@ -88,10 +90,10 @@ fn the_probe_reads_the_peak_through_starts_that_drift() {
                 .expect("runs")
                 .expect("a reading");
             assert_eq!(d.source, DelaySource::Probe);
-            assert!(
-                d.steps.abs_diff(delay + 1) <= 1,
-                "delay {delay}, coupling {coupling}: read {} steps, the response peaks at {}",
+            assert_eq!(
                 d.steps,
+                delay + 1,
+                "delay {delay}, coupling {coupling}: the response peaks at {}",
                 delay + 1
             );
             // One probe: a warm-up and 8 pairs.
@@ -100,6 +102,9 @@ fn the_probe_reads_the_peak_through_starts_that_drift() {
     }
 }
 
+/// A probe whose plant answers in the same step (a peak at the first causal
+/// tap) gives no reading and the skill probes again; after three such
+/// probes it has none.
 #[test]
 fn a_probe_without_a_reading_is_run_again_and_the_third_failure_gives_none() {
     let spec = affetto_spec(0);
@@ -108,7 +113,7 @@ fn a_probe_without_a_reading_is_run_again_and_the_third_failure_gives_none() {
     let d = Skill::measure_probe(&spec, &mut p)
         .expect("runs")
         .expect("the second probe reads");
-    assert!(d.steps.abs_diff(6) <= 1, "read {}", d.steps);
+    assert_eq!(d.steps, 6);
     assert_eq!(p.rollouts, 34);
     // A plant that never answers causally: three probes, then none.
     let mut p = plant(5, usize::MAX, 0.5);

@@ -291,7 +291,7 @@ impl BootstrapArgs {
         // oracle spec (law, gains, window, DMP, delay method, probe), the plant's
         // model and PID law, the edges and this build's version.
         let oracle_key = format!(
-            "{} oracle v2, {} replays ({}): {:?}; Affetto {:?}, derivative {:?}, {edges} edges{}",
+            "{} oracle v3, {} replays ({}): {:?}; Affetto {:?}, derivative {:?}, {edges} edges{}",
             figure.name,
             bootstrap::ORACLE_REPLAYS,
             env!("CARGO_PKG_VERSION"),
