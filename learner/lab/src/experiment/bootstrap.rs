@@ -26,7 +26,11 @@
 //!    MSE of the run is the luckiest of 50 rollouts where rollouts scatter
 //!    (on the flow model up to 47 % of the PIDF-only MSE between two
 //!    rollouts, `docs/plant.md`) and would set the reference below what any
-//!    θ gives on average; the markdown shows it beside.
+//!    θ gives on average; the markdown shows it beside. The replay can
+//!    also sit far above what ILC reached where the learned θ leaves the arm
+//!    off its start pose (the flow model's 20 s tasks, 4–5 × their least;
+//!    `docs/ilc.md`, "A learned θ can leave a joint stuck off its start
+//!    pose"), so the markdown's table per n gives the test MSE against both.
 //!    [`oracle_cached`] keeps it in the output folder (`oracle.json`) for
 //!    the settings that made it.
 //!
@@ -35,7 +39,8 @@
 //!   per repetition and n = 0..M (`rollouts` empty for n = 0);
 //! * `F_tasks.csv` — per training task: τ (one column per task axis),
 //!   rollouts, first and best MSE, stop reason, delay used and its source;
-//! * `F.md` — the means per n against zero and against the oracle, the
+//! * `F.md` — the means per n against zero and against the oracle (its
+//!   replay and its least), the
 //!   test MSE per test task after the last sample against its oracle, and
 //!   the figures of the acceptance checks;
 //! * `F.svg`, `F.png` — test MSE / zero feed-forward and rollouts against n,
@@ -725,9 +730,10 @@ pub fn summary(result: &BootstrapResult) -> String {
     );
     let _ = writeln!(
         s,
-        "| n | mean test_mse ({unit}) | / zero ffwd | 95 % band / zero ffwd | / oracle | mean rollouts | 95 % band |"
+        "| n | mean test_mse ({unit}) | / zero ffwd | 95 % band / zero ffwd | / oracle | / oracle's least | mean rollouts | 95 % band |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    let least = result.oracle_best_mse();
     let m = means(result);
     for (n, (t, r)) in m.iter().enumerate() {
         let tests: Vec<f64> = result.reps.iter().map(|rep| rep.test_mse[n] / z).collect();
@@ -750,10 +756,11 @@ pub fn summary(result: &BootstrapResult) -> String {
         };
         let _ = writeln!(
             s,
-            "| {n} | {t:.4e} | {:.4} | {} | {:.2} | {r} | {rb} |",
+            "| {n} | {t:.4e} | {:.4} | {} | {:.2} | {:.2} | {r} | {rb} |",
             t / z,
             band(&tests),
-            t / o
+            t / o,
+            t / least
         );
     }
     let test = (skill.test_set)();
