@@ -331,10 +331,8 @@ pub struct OracleTask {
     /// The mean MSE of [`ORACLE_REPLAYS`] more rollouts of the best θ: the
     /// MSE ILC's converged θ gives, measured as `test_mse` is (module doc).
     pub replayed: f64,
-    /// The delay its ILC used, s (on Affetto the skill's probe; absent in
-    /// caches written before it was kept).
-    #[serde(default)]
-    pub delay_s: Option<f64>,
+    /// The delay its ILC used, s (on Affetto the skill's probe).
+    pub delay_s: f64,
 }
 
 /// An oracle cached on disk: the settings that made it, the test set and
@@ -417,7 +415,7 @@ pub fn oracle(
             Ok(OracleTask {
                 best: out.best_mse(),
                 replayed: replayed / ORACLE_REPLAYS as f64,
-                delay_s: Some(out.delay.seconds),
+                delay_s: out.delay.seconds,
             })
         })
         .collect()
@@ -780,15 +778,15 @@ pub fn summary(result: &BootstrapResult) -> String {
             let (oi, ob, od) = result
                 .oracle
                 .get(i)
-                .map_or((f64::NAN, f64::NAN, None), |o| {
+                .map_or((f64::NAN, f64::NAN, f64::NAN), |o| {
                     (o.replayed, o.best, o.delay_s)
                 });
-            let delay = od.map_or(String::from("–"), |d| format!("{:.0}", d * 1e3));
             let _ = writeln!(
                 s,
-                "| {} | {t:.4e} | {oi:.4e} | {:.2} | {ob:.4e} | {delay} |",
+                "| {} | {t:.4e} | {oi:.4e} | {:.2} | {ob:.4e} | {:.0} |",
                 super::task_text(task),
-                t / oi
+                t / oi,
+                od * 1e3
             );
         }
     }
