@@ -10,7 +10,10 @@
 //!   (median input → output delay of earlier tasks) or, for a skill's very
 //!   first task, the paper's tracking-lag estimate on rollout 1. Between
 //!   rollouts 1 and 2 the input → output delay of this task is measured and
-//!   used for every later update of the task. It is never re-estimated from
+//!   used for every later update of the task. With a fixed delay
+//!   ([`IlcConfig::fixed_delay_s`]), or a probing skill's probe
+//!   ([`DelayMethod::Probe`], Affetto) as the prior, that delay is used for
+//!   every update and nothing is measured. It is never re-estimated from
 //!   the tracking error, which collapses as the tracking improves.
 //! * **Divergence guard.** If a rollout's MSE exceeds twice the best, the
 //!   gains are halved and the next update starts from the best record.

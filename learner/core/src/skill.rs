@@ -55,7 +55,7 @@ const PROBE_ATTEMPTS: usize = 3;
 /// (Affetto: kPa) over `k_s`; the decoded bump peaks at about a third of it
 /// (≈ 70 kPa on the Affetto probe task). 40 and 120 left the estimate 300–333
 /// ms from probe to probe, 200 gave 300 ms five times out of five
-/// (`examples/affetto_delay.rs`).
+/// (`learner/examples/affetto_delay.rs`).
 const PROBE_HEIGHT: f64 = 200.0;
 
 /// Why a skill operation failed.

@@ -4,8 +4,8 @@
 //! 1. **tolerance** — the best MSE so far is within the skill's absolute
 //!    tolerance (joint units², e.g. rad² for arm2);
 //! 2. **stalled** — the best MSE has not improved by more than `min_gain`
-//!    over `patience` consecutive rollouts (both skills: 3 % over 2; the
-//!    rule before issue 15, `--legacy-stop`: 1 % over 3);
+//!    over `patience` consecutive rollouts (arm2: 10 % over 2, Affetto: 3 %
+//!    over 2; the rule before issue 15, `--legacy-stop`: 1 % over 3);
 //! 3. **cap** — `max_rollouts` (50) rollouts ran;
 //! 4. **floor** (when `floor_margin` is set and the skill knows the task's
 //!    expected floor, [`crate::floor`]) — the best MSE is within
@@ -26,8 +26,8 @@ use serde::{Deserialize, Serialize};
 pub struct StopRule {
     /// Absolute MSE tolerance (joint units²).
     pub tolerance_mse: f64,
-    /// Relative improvement of the best MSE that counts as progress (the
-    /// skills: 0.03).
+    /// Relative improvement of the best MSE that counts as progress (arm2
+    /// 0.1, Affetto 0.03).
     pub min_gain: f64,
     /// Rollouts without progress before stopping (the skills: 2).
     pub patience: usize,

@@ -20,7 +20,7 @@ pub enum Bench {
         port: u16,
     },
     /// Period error of a 1 kHz realtime edge loop while the learner trains
-    /// (with a second, max-pacing edge loading the machine).
+    /// (beside `--load-edges` max-pacing edges, default none).
     Rt {
         /// Seconds to run.
         #[arg(long, default_value_t = 30)]

@@ -55,7 +55,7 @@ pub struct BootstrapArgs {
     /// --min-gain progress of the best MSE [default: the skill's, 2].
     #[arg(long)]
     patience: Option<usize>,
-    /// The stall rule's relative progress that counts [default: the skill's, 0.03].
+    /// The stall rule's relative progress that counts [default: the skill's, arm2 0.1, Affetto 0.03].
     #[arg(long)]
     min_gain: Option<f64>,
     /// The paper's memory: every task axis scaled linearly into [−1, 1],

@@ -39,7 +39,7 @@ pub enum Experiment {
     /// Every figure (fig5, fig6, fig7, fig8b, fig8ck, fig9) at the paper's
     /// protocol into DIR/<figure>/, and DIR/index.md linking them.
     Paper {
-        /// Small sizes: a smoke run of every figure (about 10 s here in a dev build).
+        /// Small sizes: a smoke run of every figure (about a minute here in a dev build).
         #[arg(long)]
         quick: bool,
         /// Output directory.

@@ -6,7 +6,8 @@
 //! [`Homing::ramp_s`], then holds q̃(0) for [`Homing::settle_s`], with zero
 //! feed-forward; only then do the rollout's ticks begin. The PIDF is never
 //! reset between rollouts (its integrator keeps holding the arm against
-//! gravity, as on the robot), only when the station is made; at the end of
+//! gravity, as on the robot), only when the station is made and when a
+//! plant that had not reported yet first does (after holding vented); at the end of
 //! homing [`Homing::integrator`] decides what its integrator starts the
 //! rollout with ([`super::start_integrator`]). The record's stats report the
 //! homing ticks and the RMS error left at its end. Between rollouts the PIDF
