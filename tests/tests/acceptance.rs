@@ -158,10 +158,11 @@ fn fig9_shows_the_bootstrapping_effect_on_affetto() {
     assert!((0.25..=0.47).contains(&delays[0]), "delay {} s", delays[0]);
 }
 
-/// fig9's n = 20 bound against zero feed-forward: 0.324 measured (0.44 with
-/// `start_integrator = "carry"`, 0.64 without the memory's lead).
+/// fig9's n = 20 bound against zero feed-forward: 0.328 measured (0.324
+/// with the memory's ridge at 1, 0.44 with `start_integrator = "carry"`,
+/// 0.64 without the memory's lead).
 const FIG9_N20_ZERO: f64 = 0.45;
-/// fig9's n = 20 bound against the oracle: 2.04 measured (issue 15's bound
+/// fig9's n = 20 bound against the oracle: 2.06 measured (issue 15's bound
 /// for n = 30 is 3 ×).
 const FIG9_N20_ORACLE: f64 = 2.75;
 

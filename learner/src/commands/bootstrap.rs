@@ -60,7 +60,7 @@ pub struct BootstrapArgs {
     min_gain: Option<f64>,
     /// The paper's memory: every task axis scaled linearly into [−1, 1],
     /// H = 50, λ = 1e-3, no lead (Affetto's default takes ln T and 1/T as
-    /// inputs, λ = 1, a lead of 333 ms; arm2's makes the load a factor, θ
+    /// inputs, λ = 0.3, a lead of 333 ms; arm2's makes the load a factor, θ
     /// affine in it).
     #[arg(long)]
     linear_input: bool,

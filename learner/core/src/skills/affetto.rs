@@ -19,8 +19,10 @@
 //!   rollouts without 3 % progress, once the best MSE is within 1.5 × the
 //!   least best MSE of the 3 nearest consolidated tasks (the floor rule), or
 //!   at 50 (the paper's rule, 3 rollouts without 1 %, is `--legacy-stop`);
-//! * memory H = 50, λ = [`AFFETTO_RIDGE`] (a strong ridge: each θ* is the
-//!   best of rollouts that scatter, and carries their noise), μ = 1, the
+//! * memory H = 50, λ = [`AFFETTO_RIDGE`] = 0.3 (a strong ridge: each θ* is
+//!   the best of rollouts that scatter, and carries their noise; 1 until the
+//!   start integrator's running mean, `docs/memory.md`, "The ridge under
+//!   mean"), μ = 1, the
 //!   duration as two inputs, ln T and 1/T, each onto [−1, 1]
 //!   ([`AxisScale::LogReciprocal`]; the paper's linear input is
 //!   `--linear-input`): the feed-forward a task needs goes with powers of
@@ -62,7 +64,7 @@ use crate::stop::StopRule;
 pub const AFFETTO_TOLERANCE_PCT2: f64 = 0.05;
 
 /// The memory's ridge λ on Affetto (module doc).
-pub const AFFETTO_RIDGE: f64 = 1.0;
+pub const AFFETTO_RIDGE: f64 = 0.3;
 
 /// The memory's lead, s: the skill's delay probe on the flow model (10
 /// control steps; module doc).
