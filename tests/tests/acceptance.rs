@@ -255,8 +255,8 @@ fn fig5_zero_rows_miss_by_28_mm_and_ten_samples_fix_them() {
 
 /// Issue 9's fig8ck on the flow model: after 20 samples PS(τ) brings
 /// Affetto's hand closer to the path on every shown shape than zero
-/// feed-forward (0.3 × on the smooth model; on flow ≤ 0.7 ×: 0.39–0.58
-/// measured).
+/// feed-forward (0.3 × on the smooth model; on flow ≤ 0.7 ×: 0.37–0.48
+/// measured, `docs/figures/fig8ck.png`).
 #[test]
 fn fig8ck_twenty_samples_bring_the_hand_to_the_path() {
     let panels = skillmem_lab::experiment::fig8ck::run(5.0, 11).expect("runs");
