@@ -22,8 +22,8 @@
 //!
 //! `[plant]` holds the settings of its `kind`, each robot's own type
 //! (`skillmem_robots::robot::arm2::config`, `…::affetto::config`: the
-//! simulated arm's `model`, `control_hz`, `seed`, `start_integrator` and
-//! `[plant.pidf]`; the robot's
+//! simulated arm's `model`, `control_hz`, `seed`, `start_integrator`,
+//! `friction_scale` and `[plant.pidf]`; the robot's
 //! `[plant.arm]` and `[plant.udp]`); deploy/ has one file per plant.
 //!
 //! Parsed into [`RawEdgeConfig`] (mirrors the file, unknown fields rejected),
@@ -382,6 +382,24 @@ mod tests {
         )
         .expect_err("unknown rule");
         assert!(e.to_string().contains("start_integrator"), "{e}");
+        let c = EdgeConfig::from_toml(
+            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\nfriction_scale = 0.5\n[zenoh]\n",
+            "x.toml",
+        )
+        .expect("valid");
+        assert_eq!(
+            c.plant.affetto_arm().expect("affetto").friction_scale,
+            Some(0.5)
+        );
+        let e = EdgeConfig::from_toml(
+            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\nfriction_scale = -1.0\n[zenoh]\n",
+            "x.toml",
+        )
+        .expect_err("not a factor");
+        assert!(
+            e.to_string().contains("plant.friction_scale") && e.to_string().contains("x.toml"),
+            "{e}"
+        );
         let e = EdgeConfig::from_toml(
             "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\nmodel = \"stiff\"\n[zenoh]\n",
             "x.toml",

@@ -1,6 +1,6 @@
-//! The simulated Affetto's flags (`--plant-seed`, `--start-integrator`)
-//! are refused, by name, for a plant they do not apply to, before anything
-//! runs.
+//! The simulated Affetto's flags (`--plant-seed`, `--start-integrator`,
+//! `--friction-scale`) are refused, by name, for a plant they do not apply
+//! to, before anything runs.
 
 use std::process::Command;
 
@@ -20,7 +20,11 @@ fn ilc(args: &[&str]) -> (bool, String) {
 
 #[test]
 fn affetto_flags_are_refused_for_arm2_and_a_bad_rule_by_name() {
-    for flag in [["--plant-seed", "2"], ["--start-integrator", "mean"]] {
+    for flag in [
+        ["--plant-seed", "2"],
+        ["--start-integrator", "mean"],
+        ["--friction-scale", "0.5"],
+    ] {
         let (ok, err) = ilc(&["--plant", "arm2", "--load", "1", flag[0], flag[1]]);
         assert!(!ok, "{flag:?} on arm2 ran");
         assert!(err.contains(flag[0]), "{err}");
@@ -35,4 +39,22 @@ fn affetto_flags_are_refused_for_arm2_and_a_bad_rule_by_name() {
     ]);
     assert!(!ok);
     assert!(err.contains("carry, mean"), "{err}");
+}
+
+#[test]
+fn the_friction_scale_is_refused_for_the_smooth_model_and_a_negative_factor() {
+    let affetto = ["--plant", "affetto", "--duration", "1.6", "--rollouts", "1"];
+    let (ok, err) = ilc(&[
+        &affetto[..],
+        &["--model", "smooth", "--friction-scale", "0.5"],
+    ]
+    .concat());
+    assert!(!ok, "ran on the smooth model");
+    assert!(
+        err.contains("--friction-scale") && err.contains("smooth"),
+        "{err}"
+    );
+    let (ok, err) = ilc(&[&affetto[..], &["--friction-scale=-1"]].concat());
+    assert!(!ok, "ran with friction × −1");
+    assert!(err.contains("--friction-scale"), "{err}");
 }

@@ -52,6 +52,11 @@ pub struct ArmArgs {
     /// controller) [default: mean].
     #[arg(long, value_name = "RULE")]
     pub start_integrator: Option<StartIntegrator>,
+    /// affetto, flow model: the simulated arm's Coulomb and static seal
+    /// friction times F (0: none), to see what stiction costs the learning
+    /// [default: 1, the sourced friction].
+    #[arg(long, value_name = "F")]
+    pub friction_scale: Option<f64>,
 }
 
 impl ArmArgs {
@@ -67,7 +72,10 @@ impl ArmArgs {
     /// True when any setting is given.
     #[must_use]
     pub fn any(&self) -> bool {
-        self.model.is_some() || self.plant_seed.is_some() || self.start_integrator.is_some()
+        self.model.is_some()
+            || self.plant_seed.is_some()
+            || self.start_integrator.is_some()
+            || self.friction_scale.is_some()
     }
 
     /// Refuses a setting `plant` does not have.
@@ -84,6 +92,20 @@ impl ArmArgs {
             self.start_integrator.is_none() || plant.default_skill() == "affetto",
             "--start-integrator is Affetto's (--plant affetto or affetto-udp), not {plant}'s"
         );
+        anyhow::ensure!(
+            self.friction_scale.is_none() || plant == PlantKind::Affetto,
+            "--friction-scale scales the simulated Affetto's friction (--plant affetto), not {plant}'s"
+        );
+        anyhow::ensure!(
+            self.friction_scale.is_none() || self.model.unwrap_or_default() == AffettoModel::Flow,
+            "--friction-scale scales the flow model's seal friction; the smooth model's is its own"
+        );
+        anyhow::ensure!(
+            self.friction_scale
+                .is_none_or(|f| f.is_finite() && f >= 0.0),
+            "--friction-scale must be a finite factor ≥ 0, not {}",
+            self.friction_scale.unwrap_or_default()
+        );
         Ok(())
     }
 
@@ -95,6 +117,7 @@ impl ArmArgs {
             if let Some(rule) = self.start_integrator {
                 arm.start_integrator = rule;
             }
+            arm.friction_scale = self.friction_scale;
         }
     }
 
@@ -110,6 +133,9 @@ impl ArmArgs {
                 }
                 if let Some(r) = self.start_integrator {
                     what.push_str(&format!(", start integrator {r}"));
+                }
+                if let Some(f) = self.friction_scale {
+                    what.push_str(&format!(", friction × {f}"));
                 }
                 what
             }

@@ -93,6 +93,18 @@ impl Stribeck {
         Ok(())
     }
 
+    /// The same seals with the Coulomb and static friction of every joint
+    /// times `factor` (viscous friction and the velocities unchanged): how a
+    /// study varies the stiction (`[affetto] friction_scale`).
+    #[must_use]
+    pub fn scaled(&self, factor: f64) -> Self {
+        Self {
+            coulomb_nm: self.coulomb_nm.map(|c| c * factor),
+            static_nm: self.static_nm.map(|c| c * factor),
+            ..*self
+        }
+    }
+
     /// The friction force `F(v)` of joint `j` (N·m, the sign of `v`; it acts
     /// as `−F`).
     #[must_use]
@@ -157,6 +169,25 @@ mod tests {
         // The Stribeck dip: friction at 0.3 rad/s is below that at 0.02.
         assert!(f.force(0, 0.3) < f.force(0, 0.02));
         assert_eq!(f.force(3, 0.0), 0.0);
+    }
+
+    #[test]
+    fn scaling_scales_coulomb_and_static_and_keeps_the_rest() {
+        let f = Stribeck::default();
+        let half = f.scaled(0.5);
+        for j in 0..N_JOINTS {
+            assert_relative_eq!(half.coulomb_nm[j], 0.5 * f.coulomb_nm[j]);
+            assert_relative_eq!(half.static_nm[j], 0.5 * f.static_nm[j]);
+            assert_eq!(half.viscous_nms_per_rad[j], f.viscous_nms_per_rad[j]);
+        }
+        assert_eq!(half.stribeck_vel_rad_per_s, f.stribeck_vel_rad_per_s);
+        assert_eq!(half.stick_vel_rad_per_s, f.stick_vel_rad_per_s);
+        assert!(half.validate().is_ok());
+        // Without Coulomb and static friction only the viscous part is left.
+        let none = f.scaled(0.0);
+        assert!(none.validate().is_ok());
+        assert_relative_eq!(none.force(0, 2.0), 0.2 * 2.0, epsilon = 1e-12);
+        assert_eq!(f.scaled(1.0), f);
     }
 
     #[test]

@@ -58,6 +58,13 @@ pub struct AffettoConfig {
     /// homing left it; `start_integrator` module doc).
     #[serde(default)]
     pub start_integrator: StartIntegrator,
+    /// The simulated `flow` arm's Coulomb and static seal friction times
+    /// this factor (≥ 0; absent: 1, the sourced values of
+    /// `plant::affetto::friction`): a study of what stiction costs the
+    /// learning (`docs/ilc.md`). Refused for the `smooth` model, whose
+    /// friction is its own, and for the robot (`affetto-udp`).
+    #[serde(default)]
+    pub friction_scale: Option<f64>,
 }
 
 fn default_control_hz() -> f64 {
@@ -75,6 +82,7 @@ impl Default for AffettoConfig {
             pidf: None,
             seed: None,
             start_integrator: StartIntegrator::default(),
+            friction_scale: None,
         }
     }
 }
@@ -103,6 +111,26 @@ impl TryFrom<&AffettoConfig> for AffettoRobot {
                 ),
             ));
         }
+        let params = AffettoParams::of_model(c.model);
+        let friction = match c.friction_scale {
+            None => params.friction,
+            Some(_) if c.model != AffettoModel::Flow => {
+                return Err(ConfigError::new(
+                    "friction_scale",
+                    format!(
+                        "scales the flow model's seal friction; the {} model's is its own",
+                        c.model
+                    ),
+                ))
+            }
+            Some(f) if f.is_finite() && f >= 0.0 => params.friction.scaled(f),
+            Some(f) => {
+                return Err(ConfigError::new(
+                    "friction_scale",
+                    format!("{f} is not a finite factor ≥ 0"),
+                ))
+            }
+        };
         let pidf = |e: &dyn std::fmt::Display| ConfigError::new("pidf", e.to_string());
         let gains = c.pidf_gains();
         gains.validate().map_err(|e| pidf(&e))?;
@@ -110,7 +138,8 @@ impl TryFrom<&AffettoConfig> for AffettoRobot {
             AffettoParams {
                 control_period_s: 1.0 / c.control_hz,
                 seed: c.seed.unwrap_or(DEFAULT_SEED),
-                ..AffettoParams::of_model(c.model)
+                friction,
+                ..params
             },
             gains,
         )
@@ -142,6 +171,12 @@ impl TryFrom<&AffettoUdpConfig> for AffettoHardware {
             return Err(ConfigError::new(
                 "arm.seed",
                 "seeds the simulated arm's noise; the robot has none".into(),
+            ));
+        }
+        if c.arm.friction_scale.is_some() {
+            return Err(ConfigError::new(
+                "arm.friction_scale",
+                "scales the simulated arm's friction; the robot's is its own".into(),
             ));
         }
         if c.udp.sensor_timeout_ms == 0 {

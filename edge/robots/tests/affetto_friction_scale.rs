@@ -1,0 +1,82 @@
+//! `[plant] friction_scale` reaches the simulated flow arm's seals, is
+//! absent as 1, and is refused where it would mean nothing (the smooth
+//! model, the robot) or is not a factor, naming the field.
+
+use skillmem_robots::job::JobBuilder;
+use skillmem_robots::plant::affetto::friction::Stribeck;
+use skillmem_robots::plant::affetto::AffettoModel;
+use skillmem_robots::robot::affetto::config::{AffettoConfig, AffettoUdpConfig};
+use skillmem_robots::robot::affetto::{AffettoHardware, AffettoRobot};
+use skillmem_robots::robot::Robot;
+use skillmem_robots::station::play;
+use skillmem_shared::dmp::{DmpConfig, Theta};
+use skillmem_shared::task::Task;
+
+fn robot(friction_scale: Option<f64>) -> AffettoRobot {
+    AffettoRobot::try_from(&AffettoConfig {
+        friction_scale,
+        ..AffettoConfig::default()
+    })
+    .expect("valid config")
+}
+
+/// The PIDF-only MSE of one 1.6 s rollout on a fresh arm.
+fn first_rollout(robot: AffettoRobot) -> f64 {
+    let mut station = robot.station();
+    let dmp = DmpConfig::default();
+    let job = JobBuilder::new(robot)
+        .build(
+            &Task(vec![0.5, 1.6]),
+            &Theta::zeros(6, dmp.params_per_dof()),
+            &dmp,
+        )
+        .expect("valid task");
+    play(&mut station, &job.setup, job.run)
+        .expect("simulated plant")
+        .mse()
+}
+
+#[test]
+fn the_scale_reaches_the_seals_and_absent_is_one() {
+    let sourced = Stribeck::default();
+    assert_eq!(robot(None).params().friction, sourced);
+    assert_eq!(robot(Some(0.1)).params().friction, sourced.scaled(0.1));
+    assert_eq!(
+        first_rollout(robot(None)),
+        first_rollout(robot(Some(1.0))),
+        "× 1 is the sourced arm"
+    );
+    assert_ne!(
+        first_rollout(robot(None)),
+        first_rollout(robot(Some(0.1))),
+        "the scaled friction does not act"
+    );
+}
+
+#[test]
+fn a_scale_is_refused_for_the_smooth_model_the_robot_and_non_factors() {
+    let smooth = AffettoRobot::try_from(&AffettoConfig {
+        model: AffettoModel::Smooth,
+        friction_scale: Some(0.5),
+        ..AffettoConfig::default()
+    })
+    .expect_err("the smooth model's friction is its own");
+    assert!(smooth.to_string().contains("friction_scale"), "{smooth}");
+    for bad in [-0.5, f64::NAN, f64::INFINITY] {
+        let e = AffettoRobot::try_from(&AffettoConfig {
+            friction_scale: Some(bad),
+            ..AffettoConfig::default()
+        })
+        .expect_err("not a factor");
+        assert!(e.to_string().contains("friction_scale"), "{bad}: {e}");
+    }
+    let udp = AffettoHardware::try_from(&AffettoUdpConfig {
+        arm: AffettoConfig {
+            friction_scale: Some(1.0),
+            ..AffettoConfig::default()
+        },
+        ..AffettoUdpConfig::default()
+    })
+    .expect_err("the robot's friction is its own");
+    assert!(udp.to_string().contains("arm.friction_scale"), "{udp}");
+}
