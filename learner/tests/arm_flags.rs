@@ -42,7 +42,7 @@ fn affetto_flags_are_refused_for_arm2_and_a_bad_rule_by_name() {
 }
 
 #[test]
-fn the_friction_scale_is_refused_for_the_smooth_model_and_a_negative_factor() {
+fn the_friction_scale_is_refused_for_the_smooth_model_the_robot_and_a_negative_factor() {
     let affetto = ["--plant", "affetto", "--duration", "1.6", "--rollouts", "1"];
     let (ok, err) = ilc(&[
         &affetto[..],
@@ -56,5 +56,15 @@ fn the_friction_scale_is_refused_for_the_smooth_model_and_a_negative_factor() {
     );
     let (ok, err) = ilc(&[&affetto[..], &["--friction-scale=-1"]].concat());
     assert!(!ok, "ran with friction × −1");
+    assert!(err.contains("--friction-scale"), "{err}");
+    let (ok, err) = ilc(&[
+        "--plant",
+        "affetto-udp",
+        "--duration",
+        "1.6",
+        "--friction-scale",
+        "1",
+    ]);
+    assert!(!ok, "ran on the robot");
     assert!(err.contains("--friction-scale"), "{err}");
 }

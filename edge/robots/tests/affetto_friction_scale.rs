@@ -41,6 +41,11 @@ fn the_scale_reaches_the_seals_and_absent_is_one() {
     let sourced = Stribeck::default();
     assert_eq!(robot(None).params().friction, sourced);
     assert_eq!(robot(Some(0.1)).params().friction, sourced.scaled(0.1));
+    // No Coulomb or static friction at all is a valid study.
+    let none = robot(Some(0.0)).params().friction;
+    assert_eq!(none, sourced.scaled(0.0));
+    assert!(none.coulomb_nm.iter().all(|&c| c == 0.0));
+    assert!(first_rollout(robot(Some(0.0))).is_finite());
     assert_eq!(
         first_rollout(robot(None)),
         first_rollout(robot(Some(1.0))),

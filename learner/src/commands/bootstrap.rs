@@ -200,7 +200,7 @@ impl BootstrapArgs {
         arm.check(skill.plant)?;
         anyhow::ensure!(
             edges == 0 || !arm.any(),
-            "--model, --plant-seed and --start-integrator run in this process; spawned edges (--edges) run their own default plant"
+            "--model, --plant-seed, --start-integrator and --friction-scale run in this process; spawned edges (--edges) run their own default plant"
         );
         let mut plant_config = PlantConfig::of(skill.plant);
         if let (Some(d), PlantConfig::Arm2(arm)) = (derivative, &mut plant_config) {

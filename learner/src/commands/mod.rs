@@ -53,8 +53,9 @@ pub struct ArmArgs {
     #[arg(long, value_name = "RULE")]
     pub start_integrator: Option<StartIntegrator>,
     /// affetto, flow model: the simulated arm's Coulomb and static seal
-    /// friction times F (0: none), to see what stiction costs the learning
-    /// [default: 1, the sourced friction].
+    /// friction times F (0: no Coulomb or static friction; the viscous
+    /// stays), to see what stiction costs the learning [default: 1, the
+    /// sourced friction].
     #[arg(long, value_name = "F")]
     pub friction_scale: Option<f64>,
 }

@@ -95,7 +95,7 @@ impl Stribeck {
 
     /// The same seals with the Coulomb and static friction of every joint
     /// times `factor` (viscous friction and the velocities unchanged): how a
-    /// study varies the stiction (`[affetto] friction_scale`).
+    /// study varies the stiction (`[plant] friction_scale`).
     #[must_use]
     pub fn scaled(&self, factor: f64) -> Self {
         Self {

@@ -9,6 +9,7 @@
 //! control_hz = 30        # the PIDF's rate (Affetto's library: 30 Hz)
 //! seed = 1               # the simulated noise and delays (simulation only)
 //! start_integrator = "mean"   # or "carry": what the PIDF's integrator starts a rollout with
+//! friction_scale = 1     # the flow model's Coulomb and static friction × this (simulation only)
 //! [plant.pidf]           # per joint (6 values each); absent: the model's gains
 //! kp = [3, 3, 3, 3, 3, 3]
 //! ```
