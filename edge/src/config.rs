@@ -340,74 +340,49 @@ mod tests {
         );
     }
 
+    /// An edge file whose `[plant]` is `kind = "affetto"` and `settings`.
+    fn affetto(settings: &str) -> Result<EdgeConfig, ConfigError> {
+        EdgeConfig::from_toml(
+            &format!("[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\n{settings}[zenoh]\n"),
+            "x.toml",
+        )
+    }
+
     #[test]
     fn the_affetto_model_and_its_gains_come_from_the_file() {
         use skillmem_robots::control::pidf::PidfGains;
         use skillmem_robots::plant::affetto::AffettoModel;
-        let c = EdgeConfig::from_toml(
-            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\nmodel = \"smooth\"\n[zenoh]\n",
-            "x.toml",
-        )
-        .expect("valid");
-        let arm = c.plant.affetto_arm().expect("affetto");
-        assert_eq!(arm.model, AffettoModel::Smooth);
-        assert_eq!(arm.pidf_gains(), PidfGains::smooth());
-        let c = EdgeConfig::from_toml(
-            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\n[zenoh]\n",
-            "x.toml",
-        )
-        .expect("valid");
-        let arm = c.plant.affetto_arm().expect("affetto");
-        assert_eq!(arm.model, AffettoModel::Flow);
-        assert_eq!(arm.pidf_gains(), PidfGains::default());
-        assert_eq!(arm.seed, None);
-        let c = EdgeConfig::from_toml(
-            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\nseed = 7\n[zenoh]\n",
-            "x.toml",
-        )
-        .expect("valid");
-        assert_eq!(c.plant.affetto_arm().expect("affetto").seed, Some(7));
-        let c = EdgeConfig::from_toml(
-            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\nstart_integrator = \"mean\"\n[zenoh]\n",
-            "x.toml",
-        )
-        .expect("valid");
+        use skillmem_robots::robot::affetto::StartIntegrator;
+        let arm = |settings: &str| {
+            *affetto(settings)
+                .expect("valid")
+                .plant
+                .affetto_arm()
+                .expect("affetto")
+        };
+        let smooth = arm("model = \"smooth\"\n");
+        assert_eq!(smooth.model, AffettoModel::Smooth);
+        assert_eq!(smooth.pidf_gains(), PidfGains::smooth());
+        let default = arm("");
+        assert_eq!(default.model, AffettoModel::Flow);
+        assert_eq!(default.pidf_gains(), PidfGains::default());
+        assert_eq!(default.seed, None);
+        assert_eq!(default.friction_scale, None);
+        assert_eq!(arm("seed = 7\n").seed, Some(7));
         assert_eq!(
-            c.plant.affetto_arm().expect("affetto").start_integrator,
-            skillmem_robots::robot::affetto::StartIntegrator::Mean
+            arm("start_integrator = \"mean\"\n").start_integrator,
+            StartIntegrator::Mean
         );
-        let e = EdgeConfig::from_toml(
-            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\nstart_integrator = \"reset\"\n[zenoh]\n",
-            "x.toml",
-        )
-        .expect_err("unknown rule");
-        assert!(e.to_string().contains("start_integrator"), "{e}");
-        let c = EdgeConfig::from_toml(
-            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\nfriction_scale = 0.5\n[zenoh]\n",
-            "x.toml",
-        )
-        .expect("valid");
-        assert_eq!(
-            c.plant.affetto_arm().expect("affetto").friction_scale,
-            Some(0.5)
-        );
-        let e = EdgeConfig::from_toml(
-            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\nfriction_scale = -1.0\n[zenoh]\n",
-            "x.toml",
-        )
-        .expect_err("not a factor");
-        assert!(
-            e.to_string().contains("plant.friction_scale") && e.to_string().contains("x.toml"),
-            "{e}"
-        );
-        let e = EdgeConfig::from_toml(
-            "[edge]\nid = \"e\"\n[plant]\nkind = \"affetto\"\nmodel = \"stiff\"\n[zenoh]\n",
-            "x.toml",
-        )
-        .expect_err("unknown model");
-        assert!(
-            e.to_string().contains("model") && e.to_string().contains("flow"),
-            "{e}"
-        );
+        assert_eq!(arm("friction_scale = 0.5\n").friction_scale, Some(0.5));
+        let refused = |settings: &str, field: &str| {
+            let e = affetto(settings).expect_err(settings);
+            let text = e.to_string();
+            assert!(text.contains(field) && text.contains("x.toml"), "{text}");
+            text
+        };
+        refused("start_integrator = \"reset\"\n", "start_integrator");
+        refused("friction_scale = -1.0\n", "plant.friction_scale");
+        let e = refused("model = \"stiff\"\n", "model");
+        assert!(e.contains("flow"), "{e}");
     }
 }

@@ -2,15 +2,13 @@
 //! absent as 1, and is refused where it would mean nothing (the smooth
 //! model, the robot) or is not a factor, naming the field.
 
-use skillmem_robots::job::JobBuilder;
+mod common;
+
+use common::first_rollout;
 use skillmem_robots::plant::affetto::friction::Stribeck;
 use skillmem_robots::plant::affetto::AffettoModel;
 use skillmem_robots::robot::affetto::config::{AffettoConfig, AffettoUdpConfig};
 use skillmem_robots::robot::affetto::{AffettoHardware, AffettoRobot};
-use skillmem_robots::robot::Robot;
-use skillmem_robots::station::play;
-use skillmem_shared::dmp::{DmpConfig, Theta};
-use skillmem_shared::task::Task;
 
 fn robot(friction_scale: Option<f64>) -> AffettoRobot {
     AffettoRobot::try_from(&AffettoConfig {
@@ -18,22 +16,6 @@ fn robot(friction_scale: Option<f64>) -> AffettoRobot {
         ..AffettoConfig::default()
     })
     .expect("valid config")
-}
-
-/// The PIDF-only MSE of one 1.6 s rollout on a fresh arm.
-fn first_rollout(robot: AffettoRobot) -> f64 {
-    let mut station = robot.station();
-    let dmp = DmpConfig::default();
-    let job = JobBuilder::new(robot)
-        .build(
-            &Task(vec![0.5, 1.6]),
-            &Theta::zeros(6, dmp.params_per_dof()),
-            &dmp,
-        )
-        .expect("valid task");
-    play(&mut station, &job.setup, job.run)
-        .expect("simulated plant")
-        .mse()
 }
 
 #[test]

@@ -1,33 +1,20 @@
 //! `[plant] seed` reaches the simulated arm: one seed replays the same
 //! noise and delays on a fresh station, another seed draws others.
 
-use skillmem_robots::job::JobBuilder;
+mod common;
+
 use skillmem_robots::robot::affetto::config::AffettoConfig;
 use skillmem_robots::robot::affetto::AffettoRobot;
-use skillmem_robots::robot::Robot;
-use skillmem_robots::station::play;
-use skillmem_shared::dmp::{DmpConfig, Theta};
-use skillmem_shared::task::Task;
 
 /// The PIDF-only MSE of one 1.6 s rollout on a fresh arm seeded `seed`.
 fn first_rollout(seed: Option<u64>) -> f64 {
-    let robot = AffettoRobot::try_from(&AffettoConfig {
-        seed,
-        ..AffettoConfig::default()
-    })
-    .expect("valid config");
-    let mut station = robot.station();
-    let dmp = DmpConfig::default();
-    let job = JobBuilder::new(robot.clone())
-        .build(
-            &Task(vec![0.5, 1.6]),
-            &Theta::zeros(6, dmp.params_per_dof()),
-            &dmp,
-        )
-        .expect("valid task");
-    play(&mut station, &job.setup, job.run)
-        .expect("simulated plant")
-        .mse()
+    common::first_rollout(
+        AffettoRobot::try_from(&AffettoConfig {
+            seed,
+            ..AffettoConfig::default()
+        })
+        .expect("valid config"),
+    )
 }
 
 #[test]
