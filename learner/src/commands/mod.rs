@@ -97,16 +97,14 @@ impl ArmArgs {
             self.friction_scale.is_none() || plant == PlantKind::Affetto,
             "--friction-scale scales the simulated Affetto's friction (--plant affetto), not {plant}'s"
         );
-        anyhow::ensure!(
-            self.friction_scale.is_none() || self.model.unwrap_or_default() == AffettoModel::Flow,
-            "--friction-scale scales the flow model's seal friction; the smooth model's is its own"
-        );
-        anyhow::ensure!(
-            self.friction_scale
-                .is_none_or(|f| f.is_finite() && f >= 0.0),
-            "--friction-scale must be a finite factor ≥ 0, not {}",
-            self.friction_scale.unwrap_or_default()
-        );
+        if let Some(f) = self.friction_scale {
+            // The arm's own validation decides (the model, the factor's range).
+            let mut config = PlantConfig::of(plant);
+            self.apply(&mut config);
+            config
+                .validate()
+                .map_err(|e| anyhow::anyhow!("--friction-scale {f}: {}", e.message))?;
+        }
         Ok(())
     }
 
