@@ -13,10 +13,12 @@
 //!    by joint (%²).
 //!
 //! ```sh
-//! cargo run --release -p skillmem-learner --example affetto_joints -- [flow|smooth] [SHAPE] [DURATION_S] [ROLLOUTS]
+//! cargo run --release -p skillmem-learner --example affetto_joints -- [flow|smooth] [SHAPE] [DURATION_S] [ROLLOUTS] [FRICTION_SCALE]
 //! ```
 //!
-//! (defaults: flow, #75, 1.6 s, 20 rollouts; `docs/ilc.md` has its output).
+//! (defaults: flow, #75, 1.6 s, 20 rollouts, the sourced friction; a
+//! `FRICTION_SCALE` F is the flow model's `[plant] friction_scale`, its
+//! seals' Coulomb and static friction × F; `docs/ilc.md` has its output).
 
 use skillmem_lab::delay::pulse_delay;
 use skillmem_lab::experiment::local;
@@ -78,13 +80,18 @@ fn main() -> anyhow::Result<()> {
     let shape = number(1, 75.0)? as usize;
     let duration = number(2, 1.6)?;
     let rollouts = number(3, 20.0)? as usize;
+    let friction_scale = args.get(4).map(|_| number(4, 1.0)).transpose()?;
     anyhow::ensure!((1..=100).contains(&shape), "SHAPE must be 1..100");
 
     let spec = affetto_spec(0);
     let mut config = PlantConfig::of(PlantKind::Affetto);
     if let Some(arm) = config.affetto_arm_mut() {
         arm.model = model;
+        arm.friction_scale = friction_scale;
     }
+    config
+        .validate()
+        .map_err(|e| anyhow::anyhow!("FRICTION_SCALE: {e}"))?;
     let make = local::factory(&config, spec.dmp.clone())?;
     let mut runner = PerJoint {
         inner: make(),
@@ -97,7 +104,10 @@ fn main() -> anyhow::Result<()> {
     let zero = Theta::zeros(spec.dof, spec.dmp.params_per_dof());
     let period = runner.rollout(&probe, &zero)?.q.period_s();
     let max = (spec.ilc.max_delay_s / period).round() as usize;
-    println!("{model} model; pulse on one joint at a time, {PAIRS} pairs on shape #50 at 1.6 s");
+    let scale = friction_scale.map_or(String::new(), |f| format!(", friction × {f}"));
+    println!(
+        "{model} model{scale}; pulse on one joint at a time, {PAIRS} pairs on shape #50 at 1.6 s"
+    );
     println!("joint  Δu peak (kPa)  Δq peak (%)  lag of the peaks (ms)  deconvolved peak (ms)  Δq at the end (%)");
     let mut coupling = Vec::with_capacity(spec.dof);
     for j in 0..spec.dof {

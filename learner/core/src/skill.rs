@@ -53,9 +53,14 @@ const PROBE_REPEATS: usize = 8;
 const PROBE_ATTEMPTS: usize = 3;
 /// Height of a probe bump's basis weight in the feed-forward's units
 /// (Affetto: kPa) over `k_s`; the decoded bump peaks at about a third of it
-/// (≈ 70 kPa on the Affetto probe task). 40 and 120 left the estimate 300–333
-/// ms from probe to probe, 200 gave 300 ms five times out of five
-/// (`learner/examples/affetto_delay.rs`).
+/// (≈ 70 kPa on the Affetto probe task). On the smooth model 40 and 120 left
+/// the estimate 300–333 ms from probe to probe, 200 gave 300 ms five times
+/// out of five (`learner/examples/affetto_delay.rs`). On the flow model the
+/// reading falls with the height (300 → 300–333 ms, 400 → 267, 600 → 233:
+/// the bump of 200 sits at the seals' breakaway on four joints), and the
+/// shorter delays made the ILC's first rollouts and the oracle worse on the
+/// tuning tasks, so 200 stays (`docs/ilc.md`, "The probe's bump and the
+/// seals' breakaway").
 const PROBE_HEIGHT: f64 = 200.0;
 
 /// Why a skill operation failed.
