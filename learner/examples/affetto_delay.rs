@@ -2,7 +2,7 @@
 //! paper's tracking lag on a rollout without feed-forward and the input →
 //! output cross-correlation between the first two rollouts of the task's
 //! ILC (the arm2 skill's method), beside the plant's own transport delay in
-//! each rollout; then the Affetto skill's pulse probe, five times.
+//! each rollout; then the Affetto skill's delay probe, five times.
 //!
 //! `cargo run --release -p skillmem-learner --example affetto_delay`
 
@@ -53,6 +53,6 @@ fn main() -> anyhow::Result<()> {
         let d = skill.probe_delay(&mut runner)?;
         probes.push(d.map_or(f64::NAN, |d| d.seconds * 1e3));
     }
-    println!("probe delay (5 probes of 8 bumps each): {probes:.0?} ms");
+    println!("probe delay (5 probes of 8 bumps each, the skill's reading): {probes:.0?} ms");
     Ok(())
 }

@@ -33,8 +33,8 @@ use skillmem_shared::rollout::RolloutRecord;
 use skillmem_shared::task::Task;
 
 /// The probe's pulse height and pair count (`Skill::probe_delay`'s).
-const PULSE: f64 = 200.0;
-const PAIRS: usize = 8;
+const PULSE: f64 = skillmem_lab::skill::PROBE_HEIGHT;
+const PAIRS: usize = skillmem_lab::skill::PROBE_REPEATS;
 
 /// A runner that prints each rollout's MSE by joint while `log` is set.
 struct PerJoint {

@@ -1,6 +1,6 @@
 //! The simulated Affetto's flags (`--plant-seed`, `--start-integrator`,
-//! `--friction-scale`) are refused, by name, for a plant they do not apply
-//! to, before anything runs.
+//! `--friction-scale`) and a probing `--delay-method` are refused, by name,
+//! for a plant they do not apply to, before anything runs.
 
 use std::process::Command;
 
@@ -67,4 +67,37 @@ fn the_friction_scale_is_refused_for_the_smooth_model_the_robot_and_a_negative_f
     ]);
     assert!(!ok, "ran on the robot");
     assert!(err.contains("--friction-scale"), "{err}");
+}
+
+/// A probing delay method needs a probe task: arm2 has none, so
+/// `--delay-method probe` is refused by name there, on `experiment ilc` and
+/// on fig7, before anything runs; an unknown method names the known ones.
+#[test]
+fn a_probing_delay_method_is_refused_for_arm2_and_an_unknown_one_by_name() {
+    for method in ["probe", "probe-correlation"] {
+        let (ok, err) = ilc(&["--plant", "arm2", "--load", "1", "--delay-method", method]);
+        assert!(!ok, "--delay-method {method} on arm2 ran");
+        assert!(
+            err.contains("--delay-method") && err.contains("no probe task"),
+            "{err}"
+        );
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_skillmem-learner"))
+        .args(["experiment", "fig7", "--quick", "--delay-method", "probe"])
+        .arg("--out")
+        .arg(std::env::temp_dir().join(format!("skillmem-arm-flags-7-{}", std::process::id())))
+        .output()
+        .expect("runs");
+    assert!(!out.status.success(), "fig7 ran with a probe");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no probe task"));
+    let (ok, err) = ilc(&[
+        "--plant",
+        "affetto",
+        "--duration",
+        "1.6",
+        "--delay-method",
+        "pulse",
+    ]);
+    assert!(!ok);
+    assert!(err.contains("probe-correlation"), "{err}");
 }

@@ -49,12 +49,15 @@ fn the_flow_model_scatters_as_a_robot_does_and_the_smooth_one_does_not() {
             assert!(r.pidf_mse.is_finite() && r.pidf_mse < 60.0, "{r:?}");
         }
     }
-    // The smooth model's probe reads the loop's delay, the flow model's its
-    // pulse response's later peak (367 ms after the test set; docs/plant.md).
+    // Both models' pulse probes read the loop's delay inside issue 15's
+    // window; the flow model's ILC delay, the probe's correlation lag, is
+    // longer (docs/plant.md).
     let d = smooth.probe_delay_s.expect("the probe finds a peak");
     assert!((0.12..=0.32).contains(&d), "smooth: probe {d} s");
     let d = flow.probe_delay_s.expect("the probe finds a peak");
-    assert!((0.25..=0.45).contains(&d), "flow: probe {d} s");
+    assert!((0.12..=0.32).contains(&d), "flow: probe {d} s");
+    let d = flow.correlation_delay_s.expect("a correlation lag");
+    assert!((0.3..=0.4).contains(&d), "flow: correlation lag {d} s");
     let dir = std::env::temp_dir().join(format!("skillmem-plant-{}", std::process::id()));
     let md = plant::write(&AFFETTO, &flow, &dir).expect("writes");
     let csv = std::fs::read_to_string(dir.join("plant.csv")).expect("csv");

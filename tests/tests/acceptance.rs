@@ -8,6 +8,7 @@
 //! * PID alone (D on the drive's velocity) misses #50 at 1 kg by ≥ 28 mm RMS.
 //! * fig9 and ILC alone on Affetto (issue 8).
 
+use skillmem_lab::delay::DelayMethod;
 use skillmem_lab::experiment::bootstrap::{self, BootstrapConfig};
 use skillmem_lab::experiment::fig7::FIG7;
 use skillmem_lab::experiment::fig9::FIG9;
@@ -151,11 +152,9 @@ fn fig9_shows_the_bootstrapping_effect_on_affetto() {
         delays.iter().all(|d| (d - delays[0]).abs() < 1e-12),
         "{delays:?}"
     );
-    // … and it is the loop's pulse-response peak (333–367 ms on the flow
-    // model with the integrator as homing left it; with the default
-    // running mean the probe scatters more, 300–467 ms over plant seeds,
-    // 433 ms here: `docs/ilc.md`, "`start_integrator = "mean"` the default").
-    assert!((0.25..=0.47).contains(&delays[0]), "delay {} s", delays[0]);
+    // … and it is the probe's correlation lag, 333–367 ms on every plant
+    // seed tried (`docs/ilc.md`, "The probe's two readings").
+    assert!((0.3..=0.4).contains(&delays[0]), "delay {} s", delays[0]);
 }
 
 /// fig9's n = 20 bound against zero feed-forward: 0.328 measured (0.324
@@ -185,6 +184,7 @@ fn ilc_alone_on_a_5_s_affetto_task_reduces_the_pidf_error_on_either_model() {
         if model == AffettoModel::Smooth {
             spec.ilc.stop.patience = LEGACY_PATIENCE;
             spec.ilc.stop.min_gain = LEGACY_MIN_GAIN;
+            spec.ilc.delay_method = DelayMethod::Probe;
         }
         let mut runner = LocalRunner::new(AffettoRobot::of_model(model), spec.dmp.clone());
         let mut skill = Skill::new(spec).expect("valid spec");
@@ -282,7 +282,8 @@ fn fig8ck_twenty_samples_bring_the_hand_to_the_path() {
 }
 
 /// Issue 15's ILC figure on the smooth model: the lifted law with the
-/// smooth model's settings (`--law lifted --ilc-gain-scale 3 --basis 30`,
+/// smooth model's settings (`--law lifted --ilc-gain-scale 3 --basis 30
+/// --delay-method probe`,
 /// K = 30 chosen on the tuning tasks #25 and #75; docs/ilc.md, "The DMP's
 /// basis on the smooth model") brings Affetto's 1.6 s test tasks #1, #50
 /// and #100 to ≤ 0.02 × their first (zero feed-forward) MSE within 10
@@ -318,6 +319,7 @@ fn the_lifted_law_brings_the_short_affetto_tasks_down_within_ten_rollouts() {
                     law: Some(IlcLaw::Lifted(LiftedGains::default())),
                     gain_scale: Some(gain_scale),
                     basis: Some(basis),
+                    delay_method: Some(DelayMethod::Probe),
                     ..ilc::IlcOptions::default()
                 },
             )
@@ -332,23 +334,33 @@ fn the_lifted_law_brings_the_short_affetto_tasks_down_within_ten_rollouts() {
     }
 }
 
-/// The skill's delay probe on a fresh flow plant reads the pulse response's
-/// peak (333 ms here; 0 ms before the probe's warm-up rollout, when the
-/// plant's first rollout after rest was compared with the next ones), and
-/// the same probe on the smooth model its 300 ms.
+/// The skill's delay probe on a fresh plant: on the flow model its pulse
+/// response peaks inside issue 15's window of 120–320 ms (267 ms on every
+/// plant seed tried; 0 ms before the probe's warm-up rollout, when the
+/// plant's first rollout after rest was compared with the next ones) and
+/// its correlation lag, the skill's ILC delay, is longer (333–367 ms); on
+/// the smooth model the pulse peaks at 300 ms.
 #[test]
 fn the_delay_probe_reads_the_pulse_response_on_a_fresh_plant_of_either_model() {
     use skillmem_robots::plant::affetto::AffettoModel;
     let spec = affetto_spec(0);
-    for (model, range) in [
-        (AffettoModel::Flow, 0.25..=0.4),
+    for (model, pulse) in [
+        (AffettoModel::Flow, 0.12..=0.32),
         (AffettoModel::Smooth, 0.25..=0.35),
     ] {
         let mut runner = LocalRunner::new(AffettoRobot::of_model(model), spec.dmp.clone());
-        let d = Skill::measure_probe(&spec, &mut runner)
-            .expect("runs")
-            .expect("a response peak");
-        assert!(range.contains(&d.seconds), "{model}: {} s", d.seconds);
+        let reading = Skill::probe_readings(&spec, &mut runner).expect("runs");
+        let d = reading.pulse.expect("a response peak");
+        assert!(pulse.contains(&d.seconds), "{model}: pulse {} s", d.seconds);
+        if model == AffettoModel::Flow {
+            let c = reading.correlation.expect("a positive correlation");
+            assert!(
+                (0.3..=0.4).contains(&c.seconds),
+                "correlation {} s",
+                c.seconds
+            );
+            assert_eq!(reading.for_method(spec.ilc.delay_method), Some(c));
+        }
     }
 }
 

@@ -24,6 +24,12 @@
 //! delay for the first update of the next task. The paper's estimator is the
 //! fallback for the very first update of a skill, and every task reports the
 //! delay it used and where it came from ([`DelaySource`]).
+//!
+//! Affetto measures it once per skill instead, with a probe
+//! ([`DelayMethod::probes`]): the same [`io_delay`] between the averages of
+//! its zero and bump rollouts (the flow model's default), or [`pulse_delay`],
+//! where the deconvolved pulse response peaks (the loop's delay; the smooth
+//! model's). Both are read from every probe.
 
 use serde::{Deserialize, Serialize};
 use skillmem_shared::rollout::RolloutRecord;
@@ -214,8 +220,40 @@ pub enum DelayMethod {
     /// A probe per skill ([`crate::skill::Skill::probe_delay`]): the
     /// [`pulse_delay`] between the averages of a few zero and bump rollouts
     /// on a probe task, measured before the first task (up to three probes
-    /// while one gives no reading), and used for every task (Affetto).
+    /// while one gives no reading), and used for every task (Affetto's
+    /// smooth model).
     Probe,
+    /// The same probe, the ILC's delay the [`io_delay`] between its two
+    /// averages: the lag at which the bump and the response it causes
+    /// correlate best, not where the deconvolved pulse response peaks
+    /// (Affetto's default). On the flow model the pulse peak of a bump that
+    /// frees every joint reads the loop's transport delay (267 ms), and
+    /// PD-ILC works worse with that than with the longer lag of the small
+    /// changes it makes (333–367 ms; `docs/ilc.md`, "The probe's two
+    /// readings").
+    ProbeCorrelation,
+}
+
+impl DelayMethod {
+    /// Whether the skill's delay comes from a probe.
+    #[must_use]
+    pub fn probes(self) -> bool {
+        matches!(self, DelayMethod::Probe | DelayMethod::ProbeCorrelation)
+    }
+}
+
+impl std::str::FromStr for DelayMethod {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "cross-correlation" => Ok(DelayMethod::CrossCorrelation),
+            "probe" => Ok(DelayMethod::Probe),
+            "probe-correlation" => Ok(DelayMethod::ProbeCorrelation),
+            _ => Err(format!(
+                "`{s}`: a delay method is cross-correlation, probe or probe-correlation"
+            )),
+        }
+    }
 }
 
 /// How a delay estimate was obtained.
@@ -229,7 +267,8 @@ pub enum DelaySource {
     TrackingLag,
     /// Fixed by the skill's configuration.
     Configured,
-    /// The skill's pulse probe ([`pulse_delay`] of its averaged pairs).
+    /// The skill's probe (the reading of its averaged pairs its delay method
+    /// takes).
     Probe,
 }
 

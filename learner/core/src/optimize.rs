@@ -12,7 +12,7 @@
 //!   rollouts 1 and 2 the input → output delay of this task is measured and
 //!   used for every later update of the task. With a fixed delay
 //!   ([`IlcConfig::fixed_delay_s`]), or a probing skill's probe
-//!   ([`DelayMethod::Probe`], Affetto) as the prior, that delay is used for
+//!   ([`DelayMethod::probes`], Affetto) as the prior, that delay is used for
 //!   every update and nothing is measured. It is never re-estimated from
 //!   the tracking error, which collapses as the tracking improves.
 //! * **Divergence guard.** If a rollout's MSE exceeds twice the best, the
@@ -190,7 +190,7 @@ pub fn optimize_observed<R: RolloutRunner + ?Sized>(
                 DelaySource::Configured,
             )
         })
-        .or(prior.filter(|_| config.delay_method == DelayMethod::Probe));
+        .or(prior.filter(|_| config.delay_method.probes()));
     let mut delay = fixed.or(prior).unwrap_or_else(|| {
         DelayEstimate::new(
             estimate_delay(&first.q_ref, &first.q, max_shift),

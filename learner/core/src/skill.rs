@@ -13,7 +13,7 @@ use skillmem_shared::rollout::RolloutRecord;
 use skillmem_shared::task::{Task, TaskSpace};
 use thiserror::Error;
 
-use crate::delay::{pulse_delay, DelayEstimate, DelayHistory, DelayMethod, DelaySource};
+use crate::delay::{io_delay, pulse_delay, DelayEstimate, DelayHistory, DelayMethod, DelaySource};
 use crate::optimize::{optimize, IlcConfig, IlcError, IlcOutcome};
 use crate::runner::{RolloutRunner, RunnerError};
 use crate::skill_memory::{MemoryConfig, MemoryError, SkillMemory};
@@ -38,30 +38,70 @@ pub struct SkillSpec {
     pub ilc: IlcConfig,
     /// Skill memory settings.
     pub memory: MemoryConfig,
-    /// The task a delay probe runs on ([`DelayMethod::Probe`]): short, so
+    /// The task a delay probe runs on ([`DelayMethod::probes`]): short, so
     /// that a bump of one basis function is narrow.
     #[serde(default)]
     pub probe_task: Option<Task>,
 }
 
+impl SkillSpec {
+    /// Sets the ILC's delay method; a probing one needs a probe task.
+    pub fn set_delay_method(&mut self, method: DelayMethod) -> Result<(), String> {
+        if method.probes() && self.probe_task.is_none() {
+            return Err(format!(
+                "the {} skill has no probe task, so no probing delay method",
+                self.name
+            ));
+        }
+        self.ilc.delay_method = method;
+        Ok(())
+    }
+}
+
 pub use crate::optimize::TaskStart;
 
 /// Feed-forward bumps of a delay probe.
-const PROBE_REPEATS: usize = 8;
+pub const PROBE_REPEATS: usize = 8;
 /// Probes run before a skill gives up on one (each after the last gave no
 /// reading: [`pulse_delay`] refuses a peak at its first tap).
 const PROBE_ATTEMPTS: usize = 3;
 /// Height of a probe bump's basis weight in the feed-forward's units
 /// (Affetto: kPa) over `k_s`; the decoded bump peaks at about a third of it
-/// (≈ 70 kPa on the Affetto probe task). On the smooth model 40 and 120 left
-/// the estimate 300–333 ms from probe to probe, 200 gave 300 ms five times
-/// out of five (`learner/examples/affetto_delay.rs`). On the flow model the
-/// reading falls with the height (300 → 300–333 ms, 400 → 267, 600 → 233:
-/// the bump of 200 sits at the seals' breakaway on four joints), and the
-/// shorter delays made the ILC's first rollouts and the oracle worse on the
-/// tuning tasks, so 200 stays (`docs/ilc.md`, "The probe's bump and the
-/// seals' breakaway").
-const PROBE_HEIGHT: f64 = 200.0;
+/// (≈ 140 kPa on the Affetto probe task). On the smooth model the reading
+/// does not depend on it (300 ms at 200, 400 and 600). On the flow model a
+/// bump of 200 (69 kPa) sits at the seals' breakaway on four of six joints:
+/// it frees them late or not at all, and its pulse peak read 300–467 ms
+/// from plant seed to plant seed; at 400 every joint moves, the pulse peak
+/// reads 267 ms and the correlation lag 333–367 ms on all 16 plant seeds
+/// tried (`docs/ilc.md`, "The probe's bump and the seals' breakaway", "The
+/// probe's two readings").
+pub const PROBE_HEIGHT: f64 = 400.0;
+
+/// The two readings of one delay probe ([`Skill::probe_readings`]), each
+/// `None` when its estimator found nothing.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ProbeReading {
+    /// [`pulse_delay`]: where the deconvolved pulse response peaks, the
+    /// loop's delay (what `experiment plant` reports as the plant's).
+    pub pulse: Option<DelayEstimate>,
+    /// [`io_delay`]: the lag at which the bump and its response correlate
+    /// best (Affetto's ILC delay, [`DelayMethod::ProbeCorrelation`]).
+    pub correlation: Option<DelayEstimate>,
+}
+
+impl ProbeReading {
+    /// The reading a delay method uses: the pulse delay for
+    /// [`DelayMethod::Probe`], the correlation lag for
+    /// [`DelayMethod::ProbeCorrelation`], none for a method without a probe.
+    #[must_use]
+    pub fn for_method(&self, method: DelayMethod) -> Option<DelayEstimate> {
+        match method {
+            DelayMethod::Probe => self.pulse,
+            DelayMethod::ProbeCorrelation => self.correlation,
+            DelayMethod::CrossCorrelation => None,
+        }
+    }
+}
 
 /// Why a skill operation failed.
 #[derive(Debug, Error)]
@@ -210,25 +250,26 @@ impl Skill {
     /// True when the skill's delay comes from a probe that has not run yet.
     #[must_use]
     pub fn needs_probe(&self) -> bool {
-        self.spec.ilc.delay_method == DelayMethod::Probe
+        self.spec.ilc.delay_method.probes()
             && self.spec.ilc.fixed_delay_s.is_none()
             && self.state.delays.prior().is_none()
     }
 
-    /// The delay probe ([`DelayMethod::Probe`]): on the probe task, a
+    /// The delay probe ([`DelayMethod::probes`]): on the probe task, a
     /// warm-up rollout with zero feed-forward (not used), then
     /// `PROBE_REPEATS` pairs of a rollout with zero feed-forward and one
     /// with a bump of the middle basis function on every joint
-    /// (`PROBE_HEIGHT`), in the order zero, bump, bump, zero, …; the delay
-    /// is [`pulse_delay`] between the two averages and becomes the skill's
-    /// delay for every task. A probe that gives no reading is run again, up
+    /// (`PROBE_HEIGHT`), in the order zero, bump, bump, zero, …; its two
+    /// readings between the two averages ([`ProbeReading`]) are the
+    /// [`pulse_delay`] and the [`io_delay`], and the skill's delay method
+    /// picks the one that becomes its delay for every task
+    /// ([`ProbeReading::for_method`]). A probe that gives no reading is run again, up
     /// to `PROBE_ATTEMPTS` in all; after that the skill has no delay and its
     /// tasks fall back as without a probe ([`crate::optimize`]), and the
     /// next task probes again. The rollouts are not part of any task's count.
     /// Without the warm-up the flow model's probe read 0 ms on a fresh plant
     /// (its first rollout after rest differs from the next by more than the
-    /// bump's response); with it, 333 ms on plant seed 1 (300–467 ms over
-    /// seeds; `docs/plant.md`). A probe costs 17 rollouts, a skill whose
+    /// bump's response). A probe costs 17 rollouts, a skill whose
     /// probes all fail 51 before each of its tasks.
     pub fn probe_delay<R: RolloutRunner + ?Sized>(
         &mut self,
@@ -255,15 +296,34 @@ impl Skill {
         spec: &SkillSpec,
         runner: &mut R,
     ) -> Result<Option<DelayEstimate>, SkillError> {
+        Ok(Self::probe_readings(spec, runner)?.for_method(spec.ilc.delay_method))
+    }
+
+    /// Both readings of the probe [`Skill::measure_probe`] runs (up to
+    /// `PROBE_ATTEMPTS` probes, until the one the skill's delay method
+    /// uses is there; with a method that does not probe, until either is):
+    /// what `experiment plant` reports. Empty without a probe task.
+    pub fn probe_readings<R: RolloutRunner + ?Sized>(
+        spec: &SkillSpec,
+        runner: &mut R,
+    ) -> Result<ProbeReading, SkillError> {
+        let mut reading = ProbeReading::default();
         let Some(task) = spec.probe_task.clone() else {
-            return Ok(None);
+            return Ok(reading);
         };
+        let method = spec.ilc.delay_method;
         for _ in 0..PROBE_ATTEMPTS {
-            if let Some(d) = Self::probe_once(spec, &task, runner)? {
-                return Ok(Some(d));
+            reading = Self::probe_once(spec, &task, runner)?;
+            let done = if method.probes() {
+                reading.for_method(method).is_some()
+            } else {
+                reading.pulse.is_some() || reading.correlation.is_some()
+            };
+            if done {
+                break;
             }
         }
-        Ok(None)
+        Ok(reading)
     }
 
     /// One probe of [`Skill::probe_delay`]: its warm-up and pairs on `task`.
@@ -271,7 +331,7 @@ impl Skill {
         spec: &SkillSpec,
         task: &Task,
         runner: &mut R,
-    ) -> Result<Option<DelayEstimate>, SkillError> {
+    ) -> Result<ProbeReading, SkillError> {
         let per_dof = spec.dmp.params_per_dof();
         let zero = Theta::zeros(spec.dof, per_dof);
         let mut bump = zero.clone();
@@ -306,8 +366,14 @@ impl Skill {
         b.q.as_mut_slice().iter_mut().for_each(|x| *x *= w);
         let period = a.q.period_s();
         let max = (spec.ilc.max_delay_s / period.max(f64::MIN_POSITIVE)).round() as usize;
-        Ok(pulse_delay(&a, &b, max)
-            .map(|steps| DelayEstimate::new(steps, period, DelaySource::Probe)))
+        let reading = |steps: Option<usize>| {
+            steps.map(|steps| DelayEstimate::new(steps, period, DelaySource::Probe))
+        };
+        Ok(ProbeReading {
+            pulse: reading(pulse_delay(&a, &b, max)),
+            // q(t) is read before u(t) is sent: a lag of 0 is no reading.
+            correlation: reading(io_delay(&a, &b, max).filter(|&d| d > 0)),
+        })
     }
 
     /// Runs ILC on `task` from θ₀ = PS(τ) without consolidating (nor

@@ -92,6 +92,9 @@ pub struct BootstrapArgs {
     /// consolidated tasks [default: the skill's, arm2 0.25, Affetto 0.5].
     #[arg(long, value_name = "M")]
     floor_margin: Option<f64>,
+    /// The ILC's delay method.
+    #[command(flatten)]
+    delay: super::DelayArgs,
     /// The stop rule before issue 15: 3 rollouts without 1 % progress, no
     /// floor rule (the skills' defaults: 2 without 10 % and a floor margin
     /// of 0.25 on arm2, 2 without 3 % and 0.5 on Affetto);
@@ -146,6 +149,7 @@ impl BootstrapArgs {
             ilc_gain_scale,
             basis,
             floor_margin,
+            delay,
             legacy_stop,
             arm,
             edges,
@@ -198,6 +202,7 @@ impl BootstrapArgs {
             None => None,
         };
         arm.check(skill.plant)?;
+        delay.check(&(skill.spec)(0))?;
         anyhow::ensure!(
             edges == 0 || !arm.any(),
             "--model, --plant-seed, --start-integrator and --friction-scale run in this process; spawned edges (--edges) run their own default plant"
@@ -238,6 +243,7 @@ impl BootstrapArgs {
             ilc_gain_scale,
             basis: basis.map(usize::from),
             floor_margin,
+            delay_method: delay.delay_method,
             legacy_stop,
             memory_dir: save_memory,
         };
@@ -289,13 +295,20 @@ impl BootstrapArgs {
         // The oracle: cached in the output folder for these settings.
         // The key names every setting the oracle runs with: the skill's whole
         // oracle spec (law, gains, window, DMP, delay method, probe), the plant's
-        // model and PID law, the edges and this build's version.
+        // model and PID law, the edges and this build's version; v4 since the
+        // probe's bump doubled (a setting of the code, not of the spec).
         let oracle_key = format!(
-            "{} oracle v3, {} replays ({}): {:?}; Affetto {:?}, derivative {:?}, {edges} edges{}",
+            "{} oracle v4, {} replays ({}): {:?}; Affetto {:?}, derivative {:?}, {edges} edges{}",
             figure.name,
             bootstrap::ORACLE_REPLAYS,
             env!("CARGO_PKG_VERSION"),
-            bootstrap::oracle_spec(figure, config.law, config.ilc_gain_scale, config.basis),
+            bootstrap::oracle_spec(
+                figure,
+                config.law,
+                config.ilc_gain_scale,
+                config.basis,
+                config.delay_method
+            ),
             plant_config.affetto_arm(),
             match plant_config {
                 PlantConfig::Arm2(arm) => arm.derivative,

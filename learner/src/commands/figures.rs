@@ -196,6 +196,9 @@ pub struct Fig8bArgs {
     /// The simulated arm's pneumatics, flow or smooth [default: flow].
     #[arg(long)]
     model: Option<skillmem_robots::plant::affetto::AffettoModel>,
+    /// The ILC's delay method.
+    #[command(flatten)]
+    delay: super::DelayArgs,
 }
 
 impl Fig8bArgs {
@@ -211,6 +214,7 @@ impl Fig8bArgs {
             threads,
             quick,
             model,
+            delay,
         } = self;
         check_plant("fig8b", PlantKind::Affetto, plant)?;
         let windows = given_or(windows, quick, &[5, 10, 20, 40, 80], &[10, 20]);
@@ -229,6 +233,7 @@ impl Fig8bArgs {
             windows,
             factors,
             model: model.unwrap_or_default(),
+            delay_method: delay.delay_method,
         };
         let threads =
             threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));

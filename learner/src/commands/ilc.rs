@@ -68,6 +68,9 @@ pub struct IlcArgs {
     /// Affetto: its probe).
     #[arg(long, value_name = "MS")]
     delay_ms: Option<f64>,
+    /// The ILC's delay method.
+    #[command(flatten)]
+    delay: super::DelayArgs,
     /// The DMP's basis functions per DOF, 2–256 (θ has B + 2 per DOF)
     /// [default: the skill's, 20, the paper's].
     #[arg(long, value_name = "B", value_parser = clap::value_parser!(u16).range(2..=256))]
@@ -139,6 +142,7 @@ impl IlcArgs {
             kd_factor: self.kd_factor,
             window: self.window,
             fixed_delay_s: self.delay_ms.map(|ms| ms * 1e-3),
+            delay_method: self.delay.delay_method,
             basis: self.basis.map(usize::from),
         };
         let outcome = ilc::run(skill, runner.as_mut(), &task, &options)?;

@@ -34,6 +34,31 @@ pub struct PlantRunner {
     pub runner: Box<dyn RolloutRunner + Send>,
 }
 
+/// The ILC's delay method, for the commands that run ILC.
+#[derive(clap::Args, Clone, Copy, Debug, Default)]
+pub struct DelayArgs {
+    /// Which delay the ILC uses: probe (Affetto: where its delay probe's
+    /// deconvolved pulse response peaks, the loop's delay; the smooth
+    /// model's setting), probe-correlation (Affetto: the lag at which the
+    /// probe's bump and its response correlate best) or cross-correlation
+    /// (measured between each task's first two rollouts) [default: the
+    /// skill's, Affetto probe-correlation, arm2 cross-correlation].
+    #[arg(long, value_name = "METHOD")]
+    pub delay_method: Option<skillmem_lab::delay::DelayMethod>,
+}
+
+impl DelayArgs {
+    /// Refuses a method the skill cannot use (a probe without a probe task).
+    pub fn check(&self, spec: &skillmem_lab::skill::SkillSpec) -> anyhow::Result<()> {
+        if let Some(m) = self.delay_method {
+            spec.clone()
+                .set_delay_method(m)
+                .map_err(|e| anyhow::anyhow!("--delay-method: {e}"))?;
+        }
+        Ok(())
+    }
+}
+
 /// The simulated Affetto's settings a command may change, each refused for
 /// a plant it does not apply to.
 #[derive(clap::Args, Clone, Copy, Debug, Default)]

@@ -8,7 +8,7 @@ use skillmem_lab::experiment::plant;
 use skillmem_robots::kind::PlantKind;
 
 /// How hard a plant is, on its skill's test set: feedback-only MSE,
-/// rollout-to-rollout scatter, oscillation, and the skill's probe delay.
+/// rollout-to-rollout scatter, oscillation, and the skill's delay probe's two readings.
 ///
 /// Writes DIR/plant.csv (shape,duration_s,pidf_mse,repeat_mse) and
 /// DIR/plant.md. With --plant affetto-udp it runs on the robot (or

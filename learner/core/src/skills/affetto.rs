@@ -14,7 +14,11 @@
 //! * ILC `k_P = 2` kPa/% per joint (0.25 × a base gain of 8 kPa per %; the
 //!   paper's factor 0.75 overshoots on `flow`: fig8b, `docs/ilc.md`),
 //!   `k_D = 0`, Gaussian window 20 control steps (the paper's), delay
-//!   search up to 0.5 s, the delay probed once per skill;
+//!   search up to 0.5 s, the delay probed once per skill and taken as the
+//!   lag at which the probe's bump and its response correlate best
+//!   ([`DelayMethod::ProbeCorrelation`], 333–367 ms; the pulse delay, 267
+//!   ms, is the loop's and worse for the ILC: `docs/ilc.md`, "The probe's
+//!   two readings");
 //! * stop at an absolute MSE of [`AFFETTO_TOLERANCE_PCT2`], after 2
 //!   rollouts without 3 % progress, once the best MSE is within 1.5 × the
 //!   least best MSE of the 3 nearest consolidated tasks (the floor rule), or
@@ -37,7 +41,8 @@
 //! On the `smooth` model the settings before it became the default were
 //! `k_P = 6` (the paper's factor), λ = 1e-4, the paper's stop rule and no
 //! lead: `--model smooth --ilc-gain-scale 3 --ridge 1e-4 --legacy-stop
-//! --lead-ms 0`. The smooth model's basis is K = 30 (`--basis 30`, in
+//! --lead-ms 0`; its ILC takes the probe's pulse delay (`--delay-method
+//! probe`: the correlation lag, 400 ms there, is worse for it). The smooth model's basis is K = 30 (`--basis 30`, in
 //! place of the paper's 20; chosen on tuning tasks and seeds): with it the
 //! lifted law (`--law lifted --ilc-gain-scale 3`) brings the smooth model's
 //! 1.6 s tasks to ≤ 0.02 × their first MSE within 10 rollouts. On the flow
@@ -66,8 +71,9 @@ pub const AFFETTO_TOLERANCE_PCT2: f64 = 0.05;
 /// The memory's ridge λ on Affetto (module doc).
 pub const AFFETTO_RIDGE: f64 = 0.3;
 
-/// The memory's lead, s: the skill's delay probe on the flow model (10
-/// control steps; module doc).
+/// The memory's lead, s: the skill's delay probe on the flow model when
+/// the lead was chosen (10 control steps; its correlation lag reads 10–11
+/// now; module doc).
 pub const AFFETTO_LEAD_S: f64 = 1.0 / 3.0;
 
 /// The ILC's k_P on every joint, kPa per % of range (module doc).
@@ -95,7 +101,7 @@ pub fn affetto_spec(seed: u64) -> SkillSpec {
             window: 20,
             max_delay_s: 0.5,
             fixed_delay_s: None,
-            delay_method: DelayMethod::Probe,
+            delay_method: DelayMethod::ProbeCorrelation,
             stop: StopRule {
                 tolerance_mse: AFFETTO_TOLERANCE_PCT2,
                 min_gain: 0.03,

@@ -58,6 +58,7 @@ use skillmem_shared::task::{AxisScale, Task};
 pub use super::local::RunnerFactory;
 use skillmem_robots::kind::{ConfigError, PlantConfig};
 
+use crate::delay::DelayMethod;
 use crate::optimize::IlcLaw;
 use crate::plot::bootstrap::{BootstrapChart, Stat};
 use crate::record::Recorder;
@@ -112,6 +113,8 @@ pub struct BootstrapConfig {
     pub basis: Option<usize>,
     /// Sets the stop rule's floor margin (training tasks) when set.
     pub floor_margin: Option<f64>,
+    /// Overrides the ILC's delay method (training and oracle) when set.
+    pub delay_method: Option<DelayMethod>,
     /// The stop rule before issue 15 (training tasks): 3 rollouts without
     /// 1 % progress, no floor rule; before the other overrides.
     pub legacy_stop: bool,
@@ -139,6 +142,7 @@ impl BootstrapConfig {
             ilc_gain_scale: None,
             basis: None,
             floor_margin: None,
+            delay_method: None,
             legacy_stop: false,
             memory_dir: None,
         }
@@ -212,6 +216,10 @@ pub fn run_rep(
         spec.ilc.gains = spec.ilc.gains.scaled(f);
     }
     spec.dmp = figure.skill.dmp(config.basis);
+    if let Some(m) = config.delay_method {
+        spec.set_delay_method(m)
+            .map_err(|e| anyhow::anyhow!("--delay-method: {e}"))?;
+    }
     if config.legacy_stop {
         spec.ilc.stop.patience = LEGACY_PATIENCE;
         spec.ilc.stop.min_gain = LEGACY_MIN_GAIN;
@@ -298,17 +306,22 @@ pub const LEGACY_MIN_GAIN: f64 = 0.01;
 
 /// The skill's settings for an oracle run: `law` (or the skill's), its
 /// gains times `gain_scale`, `basis` DMP basis functions per DOF (or the
-/// skill's), no tolerance, no floor rule, exactly [`ORACLE_MAX_ROLLOUTS`]
-/// rollouts (no stall rule).
+/// skill's), `delay_method` (or the skill's; one it cannot use is left
+/// out here and refused by [`run_rep`]), no tolerance, no floor rule, exactly
+/// [`ORACLE_MAX_ROLLOUTS`] rollouts (no stall rule).
 #[must_use]
 pub fn oracle_spec(
     figure: &Figure,
     law: Option<IlcLaw>,
     gain_scale: Option<f64>,
     basis: Option<usize>,
+    delay_method: Option<DelayMethod>,
 ) -> crate::skill::SkillSpec {
     let mut spec = (figure.skill.spec)(0);
     spec.dmp = figure.skill.dmp(basis);
+    if let Some(m) = delay_method {
+        let _ = spec.set_delay_method(m);
+    }
     if let Some(law) = law {
         spec.ilc.law = law;
     }
@@ -397,7 +410,13 @@ pub fn oracle(
     test: &[Task],
     runners: &RunnerFactory<'_>,
 ) -> anyhow::Result<Vec<OracleTask>> {
-    let spec = oracle_spec(figure, config.law, config.ilc_gain_scale, config.basis);
+    let spec = oracle_spec(
+        figure,
+        config.law,
+        config.ilc_gain_scale,
+        config.basis,
+        config.delay_method,
+    );
     let mut runner = runners();
     test.iter()
         .map(|task| {
@@ -850,7 +869,7 @@ mod oracle_tests {
         assert_eq!(made.load(Ordering::Relaxed), 2, "another key runs it again");
         // 50 rollouts from zero reach below where the stall rule stops
         // (#50 at 1 kg: rollout 11, 1.63e-5 against 1.53e-5 at 50).
-        let mut spec = oracle_spec(&FIG7, None, None, None);
+        let mut spec = oracle_spec(&FIG7, None, None, None, None);
         spec.ilc.stop.patience = LEGACY_PATIENCE;
         let mut skill = Skill::new(spec).expect("valid");
         let stalled = skill.optimize(inner().as_mut(), &test[0]).expect("runs");
@@ -878,7 +897,10 @@ mod oracle_tests {
         let mut config = BootstrapConfig::new(1, 1, 11);
         config.basis = Some(8);
         assert_eq!(FIG7.skill.dmp(config.basis).params_per_dof(), 10);
-        assert_eq!(oracle_spec(&FIG7, None, None, config.basis).dmp.basis, 8);
+        assert_eq!(
+            oracle_spec(&FIG7, None, None, config.basis, None).dmp.basis,
+            8
+        );
         let test = vec![Task(vec![0.5, 1.0])];
         let plant = PlantConfig::of(FIG7.skill.plant);
         let matched = in_process(&FIG7, &plant, config.basis).expect("arm2");

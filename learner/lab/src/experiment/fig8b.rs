@@ -27,6 +27,7 @@ use skillmem_robots::robot::affetto::AffettoRobot;
 use skillmem_shared::task::Task;
 
 use super::local::LocalRunner;
+use crate::delay::DelayMethod;
 use crate::plot::grid::{GridCell, GridChart};
 use crate::skill::Skill;
 use crate::skills::affetto::affetto_spec;
@@ -45,6 +46,8 @@ pub struct Fig8bConfig {
     pub factors: Vec<f64>,
     /// The simulated arm's pneumatics (with its PIDF gains).
     pub model: AffettoModel,
+    /// The ILC's delay method instead of the skill's.
+    pub delay_method: Option<DelayMethod>,
 }
 
 /// One cell's result.
@@ -71,7 +74,11 @@ pub fn run(
     progress: &(dyn Fn(&Cell) + Sync),
 ) -> anyhow::Result<(f64, Vec<Cell>)> {
     // One delay for the whole grid: the skill's probe.
-    let spec = affetto_spec(0);
+    let mut spec = affetto_spec(0);
+    if let Some(m) = config.delay_method {
+        spec.set_delay_method(m)
+            .map_err(|e| anyhow::anyhow!("--delay-method: {e}"))?;
+    }
     let mut probe_runner = LocalRunner::new(AffettoRobot::of_model(config.model), spec.dmp.clone());
     let mut probe = Skill::new(spec.clone())?;
     let delay = probe

@@ -20,6 +20,7 @@ use std::path::Path;
 use anyhow::Context;
 use skillmem_shared::task::Task;
 
+use crate::delay::DelayMethod;
 use crate::optimize::{IlcLaw, IlcOutcome};
 use crate::runner::RolloutRunner;
 use crate::skill::Skill;
@@ -42,6 +43,8 @@ pub struct IlcOptions {
     pub window: Option<usize>,
     /// A fixed delay, s, instead of the skill's estimate.
     pub fixed_delay_s: Option<f64>,
+    /// The delay method instead of the skill's.
+    pub delay_method: Option<DelayMethod>,
     /// The DMP's basis functions per DOF instead of the skill's (the
     /// runner must decode θ with the same).
     pub basis: Option<usize>,
@@ -84,6 +87,10 @@ pub fn run(
             d * 1e3
         );
         spec.ilc.fixed_delay_s = Some(d);
+    }
+    if let Some(m) = options.delay_method {
+        spec.set_delay_method(m)
+            .map_err(|e| anyhow::anyhow!("--delay-method: {e}"))?;
     }
     spec.dmp = skill.dmp(options.basis);
     if let Some(n) = options.rollouts {

@@ -117,7 +117,7 @@ fn converge(
 ) -> anyhow::Result<Converged> {
     // The oracle's settings with the stall rule before issue 15 (3 × 1 %):
     // the samples of docs/memory.md; 50 rollouts each would triple the data's cost.
-    let mut spec = bootstrap::oracle_spec(figure, law, Some(gain_scale), None);
+    let mut spec = bootstrap::oracle_spec(figure, law, Some(gain_scale), None, None);
     spec.ilc.stop.patience = bootstrap::LEGACY_PATIENCE;
     spec.ilc.stop.min_gain = bootstrap::LEGACY_MIN_GAIN;
     let mut skill = Skill::new(spec)?;

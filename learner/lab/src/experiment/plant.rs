@@ -23,8 +23,11 @@
 //! simulator. `osc` shows a feedback limit cycle: on a stable loop it is
 //! the filtered sensor noise plus the motion's own fast content.
 //!
-//! The skill's delay probe ([`Skill::measure_probe`]) gives the delay the ILC
-//! would use. The same command with `--plant affetto-udp` runs on the robot
+//! The skill's delay probe ([`Skill::probe_readings`]) gives the loop's
+//! delay (where the deconvolved pulse response peaks) and the lag at which
+//! its bump and the response correlate best (Affetto's ILC delay by
+//! default, `--delay-method probe-correlation`; `probe` takes the pulse
+//! delay). The same command with `--plant affetto-udp` runs on the robot
 //! (or `affetto-sim`) over its UDP link, which is how a lab compares the
 //! simulator with its robot.
 //!
@@ -68,8 +71,12 @@ pub struct PlantReport {
     pub plant: String,
     /// Per test task.
     pub rows: Vec<TaskRow>,
-    /// The skill's probe delay, s (None: the skill has no probe, or it found no peak).
+    /// The probe's pulse delay, s: the loop's (None: the skill has no
+    /// probe, or it found no peak).
     pub probe_delay_s: Option<f64>,
+    /// The probe's correlation lag, s (None: no probe, or no positive
+    /// correlation).
+    pub correlation_delay_s: Option<f64>,
 }
 
 impl PlantReport {
@@ -149,11 +156,12 @@ pub fn run(
         progress(&row);
         rows.push(row);
     }
-    let probe_delay_s = Skill::measure_probe(&spec, runner)?.map(|d| d.seconds);
+    let reading = Skill::probe_readings(&spec, runner)?;
     Ok(PlantReport {
         plant: plant.to_string(),
         rows,
-        probe_delay_s,
+        probe_delay_s: reading.pulse.map(|d| d.seconds),
+        correlation_delay_s: reading.correlation.map(|d| d.seconds),
     })
 }
 
@@ -206,10 +214,17 @@ pub fn write(skill: &SkillDef, report: &PlantReport, dir: &Path) -> anyhow::Resu
     match report.probe_delay_s {
         Some(d) => writeln!(
             s,
-            "Delay probe (the skill's pulse probe): {:.0} ms.",
+            "Delay probe (the skill's pulse probe): {:.0} ms, where the deconvolved pulse response peaks (the loop's delay).",
             d * 1e3
         )?,
         None => writeln!(s, "Delay probe: none (no probe task, or no response peak).")?,
+    }
+    if let Some(d) = report.correlation_delay_s {
+        writeln!(
+            s,
+            "The probe's correlation lag (bump against response): {:.0} ms, Affetto's ILC delay with the default `--delay-method probe-correlation` (`probe` takes the pulse delay).",
+            d * 1e3
+        )?;
     }
     let path = dir.join("plant.md");
     std::fs::write(&path, &s).with_context(|| format!("cannot write {}", path.display()))?;
