@@ -157,18 +157,21 @@ fn fig9_shows_the_bootstrapping_effect_on_affetto() {
     assert!((0.3..=0.4).contains(&delays[0]), "delay {} s", delays[0]);
 }
 
-/// fig9's n = 20 bound against zero feed-forward: 0.328 measured (0.324
-/// with the memory's ridge at 1, 0.44 with `start_integrator = "carry"`,
-/// 0.64 without the memory's lead).
+/// fig9's n = 20 bound against zero feed-forward: 0.312 measured (0.328
+/// with the probe's pulse delay as the ILC's, 0.324 with the memory's ridge
+/// at 1 too, 0.44 with `start_integrator = "carry"`, 0.64 without the
+/// memory's lead).
 const FIG9_N20_ZERO: f64 = 0.45;
-/// fig9's n = 20 bound against the oracle: 2.06 measured (issue 15's bound
-/// for n = 30 is 3 ×).
+/// fig9's n = 20 bound against the oracle: 1.38 measured, against an oracle
+/// of 0.226 × zero (2.06 against 0.159 with the probe's pulse delay; issue
+/// 15's bound for n = 30 is 3 ×).
 const FIG9_N20_ORACLE: f64 = 2.75;
 
 /// ILC alone on the paper's tuning task (#50, T = 5 s) with the skill's
 /// settings: on the flow model (the default) to ≤ 0.35 × the PIDF-only MSE
-/// (0.312 measured, the stall rule stopping after 7 rollouts; 20 rollouts
-/// reach 0.11; with `start_integrator = "carry"` 0.235 after 12), and on
+/// (0.199 measured, the stall rule stopping after 12 rollouts; with the
+/// probe's pulse delay as the ILC's 0.312 after 7, and 20 rollouts reached
+/// 0.11; with `start_integrator = "carry"` 0.235 after 12), and on
 /// the smooth model with its settings before flow (k_P × 3, the paper's
 /// stop rule) to ≤ 0.05 ×.
 #[test]
@@ -255,7 +258,7 @@ fn fig5_zero_rows_miss_by_28_mm_and_ten_samples_fix_them() {
 
 /// Issue 9's fig8ck on the flow model: after 20 samples PS(τ) brings
 /// Affetto's hand closer to the path on every shown shape than zero
-/// feed-forward (0.3 × on the smooth model; on flow ≤ 0.7 ×: 0.37–0.48
+/// feed-forward (0.3 × on the smooth model; on flow ≤ 0.7 ×: 0.27–0.50
 /// measured, `docs/figures/fig8ck.png`).
 #[test]
 fn fig8ck_twenty_samples_bring_the_hand_to_the_path() {
@@ -287,9 +290,10 @@ fn fig8ck_twenty_samples_bring_the_hand_to_the_path() {
 /// K = 30 chosen on the tuning tasks #25 and #75; docs/ilc.md, "The DMP's
 /// basis on the smooth model") brings Affetto's 1.6 s test tasks #1, #50
 /// and #100 to ≤ 0.02 × their first (zero feed-forward) MSE within 10
-/// rollouts (measured 0.0034, 0.0106, 0.0106; 0.0073, 0.0099, 0.0133 with
+/// rollouts (measured 0.0026, 0.0048, 0.0090; with the probe's bump of
+/// half the height 0.0034, 0.0106, 0.0106, and 0.0073, 0.0099, 0.0133 with
 /// `start_integrator = "carry"`). With the paper's K = 20 and the skill's
-/// gains it does so on #1 and #50 (0.0038, 0.0126; #100 stays at 0.03–0.05).
+/// gains it does so on #1 and #50 (0.0040, 0.0132; #100 stays at 0.03–0.05).
 #[test]
 fn the_lifted_law_brings_the_short_affetto_tasks_down_within_ten_rollouts() {
     use skillmem_lab::experiment::{ilc, local};
