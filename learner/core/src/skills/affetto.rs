@@ -42,7 +42,9 @@
 //! `k_P = 6` (the paper's factor), λ = 1e-4, the paper's stop rule and no
 //! lead: `--model smooth --ilc-gain-scale 3 --ridge 1e-4 --legacy-stop
 //! --lead-ms 0`; its ILC takes the probe's pulse delay (`--delay-method
-//! probe`: the correlation lag, 400 ms there, is worse for it). The smooth model's basis is K = 30 (`--basis 30`, in
+//! probe`: the correlation lag, 400 ms there, is worse for it) and its
+//! memory's lead is that delay (`--lead-ms 300`; `docs/ilc.md`, "The
+//! probe's two readings"). The smooth model's basis is K = 30 (`--basis 30`, in
 //! place of the paper's 20; chosen on tuning tasks and seeds): with it the
 //! lifted law (`--law lifted --ilc-gain-scale 3`) brings the smooth model's
 //! 1.6 s tasks to ≤ 0.02 × their first MSE within 10 rollouts. On the flow
