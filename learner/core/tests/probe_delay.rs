@@ -94,8 +94,9 @@ fn pulse_spec() -> SkillSpec {
 
 /// On a symmetric pulse response both readings are its peak; on one with a
 /// slow tail (a first-order lag behind the delay, as a compliant joint's)
-/// the pulse reading stays at the peak and the correlation lag, which
-/// weighs the whole response against the bump, reads later.
+/// the pulse reading stays near the peak (within two steps of the tail's
+/// start) and the correlation lag, which weighs the whole response against
+/// the bump, reads later.
 #[test]
 fn the_correlation_lag_reads_a_slow_tail_later_than_the_pulse_peak() {
     let spec = affetto_spec(0);
