@@ -100,4 +100,36 @@ fn a_probing_delay_method_is_refused_for_arm2_and_an_unknown_one_by_name() {
     ]);
     assert!(!ok);
     assert!(err.contains("probe-correlation"), "{err}");
+    // A fixed delay measures nothing: with a method too, both are named.
+    let (ok, err) = ilc(&[
+        "--plant",
+        "affetto",
+        "--duration",
+        "1.6",
+        "--delay-ms",
+        "300",
+        "--delay-method",
+        "probe",
+    ]);
+    assert!(!ok, "ran with both");
+    assert!(
+        err.contains("--delay-method") && err.contains("--delay-ms"),
+        "{err}"
+    );
+    // fig8b runs its grid on one probed delay.
+    let out = Command::new(env!("CARGO_BIN_EXE_skillmem-learner"))
+        .args([
+            "experiment",
+            "fig8b",
+            "--quick",
+            "--delay-method",
+            "cross-correlation",
+        ])
+        .arg("--out")
+        .arg(std::env::temp_dir().join(format!("skillmem-arm-flags-8b-{}", std::process::id())))
+        .output()
+        .expect("runs");
+    assert!(!out.status.success(), "fig8b ran without a probe");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--delay-method cross-correlation"), "{err}");
 }

@@ -173,7 +173,8 @@ const FIG9_N20_ORACLE: f64 = 2.75;
 /// probe's pulse delay as the ILC's 0.312 after 7, and 20 rollouts reached
 /// 0.11; with `start_integrator = "carry"` 0.235 after 12), and on
 /// the smooth model with its settings before flow (k_P × 3, the paper's
-/// stop rule) to ≤ 0.05 ×.
+/// stop rule) and its recipe's delay (the probe's pulse,
+/// `DelayMethod::Probe`) to ≤ 0.05 ×.
 #[test]
 fn ilc_alone_on_a_5_s_affetto_task_reduces_the_pidf_error_on_either_model() {
     use skillmem_lab::experiment::bootstrap::{LEGACY_MIN_GAIN, LEGACY_PATIENCE};

@@ -27,9 +27,9 @@
 //!
 //! Affetto measures it once per skill instead, with a probe
 //! ([`DelayMethod::probes`]): the same [`io_delay`] between the averages of
-//! its zero and bump rollouts (the flow model's default), or [`pulse_delay`],
-//! where the deconvolved pulse response peaks (the loop's delay; the smooth
-//! model's). Both are read from every probe.
+//! its zero and bump rollouts (the default), or [`pulse_delay`], where the
+//! deconvolved pulse response peaks (the loop's delay; the smooth model's
+//! recipe takes it). Both are read from every probe.
 
 use serde::{Deserialize, Serialize};
 use skillmem_shared::rollout::RolloutRecord;
@@ -220,8 +220,8 @@ pub enum DelayMethod {
     /// A probe per skill ([`crate::skill::Skill::probe_delay`]): the
     /// [`pulse_delay`] between the averages of a few zero and bump rollouts
     /// on a probe task, measured before the first task (up to three probes
-    /// while one gives no reading), and used for every task (Affetto's
-    /// smooth model).
+    /// while one gives no reading), and used for every task (the smooth
+    /// model's recipe, `--delay-method probe`).
     Probe,
     /// The same probe, the ILC's delay the [`io_delay`] between its two
     /// averages: the lag at which the bump and the response it causes
@@ -239,6 +239,16 @@ impl DelayMethod {
     #[must_use]
     pub fn probes(self) -> bool {
         matches!(self, DelayMethod::Probe | DelayMethod::ProbeCorrelation)
+    }
+}
+
+impl std::fmt::Display for DelayMethod {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            DelayMethod::CrossCorrelation => "cross-correlation",
+            DelayMethod::Probe => "probe",
+            DelayMethod::ProbeCorrelation => "probe-correlation",
+        })
     }
 }
 

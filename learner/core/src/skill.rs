@@ -63,7 +63,8 @@ pub use crate::optimize::TaskStart;
 /// Feed-forward bumps of a delay probe.
 pub const PROBE_REPEATS: usize = 8;
 /// Probes run before a skill gives up on one (each after the last gave no
-/// reading: [`pulse_delay`] refuses a peak at its first tap).
+/// reading its delay method takes: [`pulse_delay`] refuses a peak at its
+/// first tap, the correlation lag a lag of 0).
 const PROBE_ATTEMPTS: usize = 3;
 /// Height of a probe bump's basis weight in the feed-forward's units
 /// (Affetto: kPa) over `k_s`; the decoded bump peaks at about a third of it

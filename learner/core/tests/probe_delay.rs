@@ -125,25 +125,28 @@ fn the_correlation_lag_reads_a_slow_tail_later_than_the_pulse_peak() {
 }
 
 /// The probe reads the response's peak (d + 1, the FIR's middle tap) to the
-/// step, whatever the drift each start inherits, in one probe.
+/// step, whatever the drift each start inherits, in one probe: by either
+/// reading (the response is symmetric).
 #[test]
 fn the_probe_reads_the_peak_through_starts_that_drift() {
-    let spec = pulse_spec();
-    for delay in [2usize, 5, 9] {
-        for coupling in [0.0, 0.5, 2.0] {
-            let mut p = plant(delay, 0, coupling);
-            let d = Skill::measure_probe(&spec, &mut p)
-                .expect("runs")
-                .expect("a reading");
-            assert_eq!(d.source, DelaySource::Probe);
-            assert_eq!(
-                d.steps,
-                delay + 1,
-                "delay {delay}, coupling {coupling}: the response peaks at {}",
-                delay + 1
-            );
-            // One probe: a warm-up and 8 pairs.
-            assert_eq!(p.rollouts, 17);
+    for spec in [pulse_spec(), affetto_spec(0)] {
+        for delay in [2usize, 5, 9] {
+            for coupling in [0.0, 0.5, 2.0] {
+                let mut p = plant(delay, 0, coupling);
+                let d = Skill::measure_probe(&spec, &mut p)
+                    .expect("runs")
+                    .expect("a reading");
+                assert_eq!(d.source, DelaySource::Probe);
+                assert_eq!(
+                    d.steps,
+                    delay + 1,
+                    "{}: delay {delay}, coupling {coupling}: the response peaks at {}",
+                    spec.ilc.delay_method,
+                    delay + 1
+                );
+                // One probe: a warm-up and 8 pairs.
+                assert_eq!(p.rollouts, 17);
+            }
         }
     }
 }

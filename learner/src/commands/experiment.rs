@@ -10,7 +10,8 @@ use skillmem_lab::experiment::fig9::FIG9;
 #[derive(Subcommand)]
 pub enum Experiment {
     /// How hard a plant is on its skill's test set: feedback-only MSE,
-    /// rollout-to-rollout scatter (repeat_mse), oscillation, probe delay.
+    /// rollout-to-rollout scatter (repeat_mse), oscillation, and the delay
+    /// probe's two readings (pulse delay, correlation lag).
     ///
     /// Writes DIR/plant.csv (shape,duration_s,pidf_mse,repeat_mse) and DIR/plant.md.
     Plant(super::plant::PlantArgs),

@@ -38,18 +38,17 @@
 //!   a 1.6 s rollout and 1 % of a 26.6 s one, and a memory that
 //!   interpolates θ between durations otherwise blends the two.
 //!
-//! On the `smooth` model the settings before it became the default were
-//! `k_P = 6` (the paper's factor), λ = 1e-4, the paper's stop rule and no
-//! lead: `--model smooth --ilc-gain-scale 3 --ridge 1e-4 --legacy-stop
-//! --lead-ms 0`; its ILC takes the probe's pulse delay (`--delay-method
-//! probe`: the correlation lag, 400 ms there, is worse for it) and its
-//! memory's lead is that delay (`--lead-ms 300`; `docs/ilc.md`, "The
-//! probe's two readings"). The smooth model's basis is K = 30 (`--basis 30`, in
-//! place of the paper's 20; chosen on tuning tasks and seeds): with it the
-//! lifted law (`--law lifted --ilc-gain-scale 3`) brings the smooth model's
-//! 1.6 s tasks to ≤ 0.02 × their first MSE within 10 rollouts. On the flow
-//! model K = 30 does not help the ILC (`docs/ilc.md`, "The DMP's basis on
-//! the smooth model").
+//! The `smooth` model's settings are `--model smooth --ilc-gain-scale 3
+//! --ridge 1e-4 --legacy-stop --basis 30 --delay-method probe --lead-ms
+//! 300`: `k_P = 6` (the paper's factor), λ = 1e-4 and the paper's stop rule
+//! (its settings before `flow` became the default, then with no lead,
+//! `--lead-ms 0`); K = 30 in place of the paper's 20 (chosen on tuning tasks
+//! and seeds: with it the lifted law, `--law lifted --ilc-gain-scale 3`,
+//! brings its 1.6 s tasks to ≤ 0.02 × their first MSE within 10 rollouts;
+//! on the flow model K = 30 does not help the ILC: `docs/ilc.md`, "The
+//! DMP's basis on the smooth model"); the probe's pulse delay as the ILC's
+//! (its correlation lag, 400 ms there, is worse for it) and as the memory's
+//! lead, 300 ms (`docs/ilc.md`, "The probe's two readings").
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;

@@ -307,7 +307,7 @@ pub const LEGACY_MIN_GAIN: f64 = 0.01;
 /// The skill's settings for an oracle run: `law` (or the skill's), its
 /// gains times `gain_scale`, `basis` DMP basis functions per DOF (or the
 /// skill's), `delay_method` (or the skill's; one it cannot use is left
-/// out here and refused by [`run_rep`]), no tolerance, no floor rule, exactly
+/// out here and refused by [`run_with`] before anything runs), no tolerance, no floor rule, exactly
 /// [`ORACLE_MAX_ROLLOUTS`] rollouts (no stall rule).
 #[must_use]
 pub fn oracle_spec(
@@ -521,6 +521,13 @@ pub fn run_with(
     with: RunWith<'_>,
 ) -> anyhow::Result<BootstrapResult> {
     let RunWith { recorder, oracle } = with;
+    // A delay method the skill cannot use is refused before anything runs
+    // (`oracle_spec` leaves it out; `run_rep` would refuse it per repetition).
+    if let Some(m) = config.delay_method {
+        (figure.skill.spec)(0)
+            .set_delay_method(m)
+            .map_err(|e| anyhow::anyhow!("--delay-method: {e}"))?;
+    }
     let test = (figure.skill.test_set)();
     let zero = zero_ffwd_mse(figure, &test, runners, recorder, config.basis)?;
     let oracle = match oracle {

@@ -76,6 +76,10 @@ pub fn run(
     // One delay for the whole grid: the skill's probe.
     let mut spec = affetto_spec(0);
     if let Some(m) = config.delay_method {
+        anyhow::ensure!(
+            m.probes(),
+            "--delay-method {m}: fig8b runs its grid on one probed delay, so probe or probe-correlation"
+        );
         spec.set_delay_method(m)
             .map_err(|e| anyhow::anyhow!("--delay-method: {e}"))?;
     }

@@ -89,6 +89,10 @@ pub fn run(
         spec.ilc.fixed_delay_s = Some(d);
     }
     if let Some(m) = options.delay_method {
+        anyhow::ensure!(
+            options.fixed_delay_s.is_none(),
+            "--delay-method and --delay-ms: a fixed delay measures nothing, give one of them"
+        );
         spec.set_delay_method(m)
             .map_err(|e| anyhow::anyhow!("--delay-method: {e}"))?;
     }

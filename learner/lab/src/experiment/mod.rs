@@ -8,7 +8,7 @@
 //! * [`fig8b`] — the ILC grid search on one Affetto task (window × gain);
 //! * [`ilc`] — ILC alone on one task from zero feed-forward, with its stop rule or for a fixed count;
 //! * [`memory_cv`] — the memory's representation chosen by cross-validation on converged samples;
-//! * [`plant`] — how hard a plant is: feedback-only MSE, rollout-to-rollout scatter, oscillation and probe delay on the test set;
+//! * [`plant`] — how hard a plant is: feedback-only MSE, rollout-to-rollout scatter, oscillation and the delay probe's two readings on the test set;
 //! * [`paths`] — the protocol of the path figures (fig5, fig8ck), for any robot;
 //! * [`replay`] — the replay distribution of one θ and the expected least of k draws from it;
 //! * [`pool`] — independent jobs on a few threads, results in order;

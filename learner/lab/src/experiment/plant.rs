@@ -222,7 +222,7 @@ pub fn write(skill: &SkillDef, report: &PlantReport, dir: &Path) -> anyhow::Resu
     if let Some(d) = report.correlation_delay_s {
         writeln!(
             s,
-            "The probe's correlation lag (bump against response): {:.0} ms, Affetto's ILC delay with the default `--delay-method probe-correlation` (`probe` takes the pulse delay).",
+            "The probe's correlation lag (bump against response): {:.0} ms, the ILC's delay with the default `--delay-method probe-correlation` (`probe`, the smooth model's recipe, takes the pulse delay).",
             d * 1e3
         )?;
     }
