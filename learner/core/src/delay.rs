@@ -277,9 +277,20 @@ pub enum DelaySource {
     TrackingLag,
     /// Fixed by the skill's configuration.
     Configured,
-    /// The skill's probe (the reading of its averaged pairs its delay method
-    /// takes).
+    /// The skill's probe, its pulse delay ([`pulse_delay`] of its averaged
+    /// pairs; [`DelayMethod::Probe`]).
     Probe,
+    /// The skill's probe, its correlation lag ([`io_delay`] of its averaged
+    /// pairs; [`DelayMethod::ProbeCorrelation`]).
+    ProbeCorrelation,
+}
+
+impl DelaySource {
+    /// Whether the delay is a probe's reading.
+    #[must_use]
+    pub fn is_probe(self) -> bool {
+        matches!(self, DelaySource::Probe | DelaySource::ProbeCorrelation)
+    }
 }
 
 /// A delay in control steps, with its period and its provenance.
@@ -314,13 +325,17 @@ pub struct DelayHistory {
     /// True once a probe's delay was recorded (the prior then reports it as such).
     #[serde(default)]
     probed: bool,
+    /// True when that probe's reading was its correlation lag.
+    #[serde(default)]
+    probed_correlation: bool,
 }
 
 impl DelayHistory {
     /// Records a task's delay (only input → output measurements count).
     pub fn record(&mut self, d: DelayEstimate) {
-        if matches!(d.source, DelaySource::InputOutput | DelaySource::Probe) {
-            self.probed |= d.source == DelaySource::Probe;
+        if d.source == DelaySource::InputOutput || d.source.is_probe() {
+            self.probed |= d.source.is_probe();
+            self.probed_correlation |= d.source == DelaySource::ProbeCorrelation;
             self.steps.push(d.steps);
             if d.steps > 0 {
                 self.period_s = d.seconds / d.steps as f64;
@@ -336,7 +351,9 @@ impl DelayHistory {
         }
         let mut v = self.steps.clone();
         v.sort_unstable();
-        let source = if self.probed {
+        let source = if self.probed_correlation {
+            DelaySource::ProbeCorrelation
+        } else if self.probed {
             DelaySource::Probe
         } else {
             DelaySource::SkillPrior
@@ -520,5 +537,21 @@ mod tests {
         let p = h.prior().expect("three measurements");
         assert_eq!((p.steps, p.source), (6, DelaySource::SkillPrior));
         assert!((p.seconds - 0.12).abs() < 1e-12);
+    }
+
+    /// A probe's reading is the prior and keeps its provenance, and a
+    /// history journalled before the correlation lag existed still reads.
+    #[test]
+    fn the_history_reports_which_probe_reading_it_holds() {
+        for source in [DelaySource::Probe, DelaySource::ProbeCorrelation] {
+            let mut h = DelayHistory::default();
+            h.record(DelayEstimate::new(11, 1.0 / 30.0, source));
+            let p = h.prior().expect("a probe");
+            assert_eq!((p.steps, p.source), (11, source));
+        }
+        let old: DelayHistory =
+            serde_json::from_str(r#"{"steps":[10],"period_s":0.0333,"probed":true}"#)
+                .expect("an old history");
+        assert_eq!(old.prior().map(|p| p.source), Some(DelaySource::Probe));
     }
 }

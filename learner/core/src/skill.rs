@@ -367,13 +367,16 @@ impl Skill {
         b.q.as_mut_slice().iter_mut().for_each(|x| *x *= w);
         let period = a.q.period_s();
         let max = (spec.ilc.max_delay_s / period.max(f64::MIN_POSITIVE)).round() as usize;
-        let reading = |steps: Option<usize>| {
-            steps.map(|steps| DelayEstimate::new(steps, period, DelaySource::Probe))
+        let reading = |steps: Option<usize>, source| {
+            steps.map(|steps| DelayEstimate::new(steps, period, source))
         };
         Ok(ProbeReading {
-            pulse: reading(pulse_delay(&a, &b, max)),
+            pulse: reading(pulse_delay(&a, &b, max), DelaySource::Probe),
             // q(t) is read before u(t) is sent: a lag of 0 is no reading.
-            correlation: reading(io_delay(&a, &b, max).filter(|&d| d > 0)),
+            correlation: reading(
+                io_delay(&a, &b, max).filter(|&d| d > 0),
+                DelaySource::ProbeCorrelation,
+            ),
         })
     }
 

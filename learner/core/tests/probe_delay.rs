@@ -136,7 +136,11 @@ fn the_probe_reads_the_peak_through_starts_that_drift() {
                 let d = Skill::measure_probe(&spec, &mut p)
                     .expect("runs")
                     .expect("a reading");
-                assert_eq!(d.source, DelaySource::Probe);
+                let source = match spec.ilc.delay_method {
+                    DelayMethod::Probe => DelaySource::Probe,
+                    _ => DelaySource::ProbeCorrelation,
+                };
+                assert_eq!(d.source, source);
                 assert_eq!(
                     d.steps,
                     delay + 1,
