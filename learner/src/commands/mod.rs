@@ -50,12 +50,10 @@ pub struct DelayArgs {
 impl DelayArgs {
     /// Refuses a method the skill cannot use (a probe without a probe task).
     pub fn check(&self, spec: &skillmem_lab::skill::SkillSpec) -> anyhow::Result<()> {
-        if let Some(m) = self.delay_method {
-            spec.clone()
-                .set_delay_method(m)
-                .map_err(|e| anyhow::anyhow!("--delay-method: {e}"))?;
+        match self.delay_method {
+            Some(m) => skillmem_lab::experiment::set_delay_method(&mut spec.clone(), m),
+            None => Ok(()),
         }
-        Ok(())
     }
 }
 

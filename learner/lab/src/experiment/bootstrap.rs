@@ -217,8 +217,7 @@ pub fn run_rep(
     }
     spec.dmp = figure.skill.dmp(config.basis);
     if let Some(m) = config.delay_method {
-        spec.set_delay_method(m)
-            .map_err(|e| anyhow::anyhow!("--delay-method: {e}"))?;
+        super::set_delay_method(&mut spec, m)?;
     }
     if config.legacy_stop {
         spec.ilc.stop.patience = LEGACY_PATIENCE;
@@ -524,9 +523,7 @@ pub fn run_with(
     // A delay method the skill cannot use is refused before anything runs
     // (`oracle_spec` leaves it out; `run_rep` would refuse it per repetition).
     if let Some(m) = config.delay_method {
-        (figure.skill.spec)(0)
-            .set_delay_method(m)
-            .map_err(|e| anyhow::anyhow!("--delay-method: {e}"))?;
+        super::set_delay_method(&mut (figure.skill.spec)(0), m)?;
     }
     let test = (figure.skill.test_set)();
     let zero = zero_ffwd_mse(figure, &test, runners, recorder, config.basis)?;

@@ -80,8 +80,7 @@ pub fn run(
             m.probes(),
             "--delay-method {m}: fig8b runs its grid on one probed delay, so probe or probe-correlation"
         );
-        spec.set_delay_method(m)
-            .map_err(|e| anyhow::anyhow!("--delay-method: {e}"))?;
+        super::set_delay_method(&mut spec, m)?;
     }
     let mut probe_runner = LocalRunner::new(AffettoRobot::of_model(config.model), spec.dmp.clone());
     let mut probe = Skill::new(spec.clone())?;

@@ -93,8 +93,7 @@ pub fn run(
             options.fixed_delay_s.is_none(),
             "--delay-method and --delay-ms: a fixed delay measures nothing, give one of them"
         );
-        spec.set_delay_method(m)
-            .map_err(|e| anyhow::anyhow!("--delay-method: {e}"))?;
+        super::set_delay_method(&mut spec, m)?;
     }
     spec.dmp = skill.dmp(options.basis);
     if let Some(n) = options.rollouts {

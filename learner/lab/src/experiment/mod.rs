@@ -34,6 +34,16 @@ pub mod replay;
 
 use skillmem_shared::task::Task;
 
+use crate::delay::DelayMethod;
+use crate::skill::SkillSpec;
+
+/// Sets `spec`'s ILC delay method, refused (naming `--delay-method`) for a
+/// skill that cannot use it ([`SkillSpec::set_delay_method`]).
+pub fn set_delay_method(spec: &mut SkillSpec, method: DelayMethod) -> anyhow::Result<()> {
+    spec.set_delay_method(method)
+        .map_err(|e| anyhow::anyhow!("--delay-method: {e}"))
+}
+
 /// τ as `(0.495, 1.6)`: three decimals, trailing zeros dropped.
 #[must_use]
 pub fn task_text(task: &Task) -> String {
