@@ -1,6 +1,7 @@
 //! The simulated Affetto's flags (`--plant-seed`, `--start-integrator`,
 //! `--friction-scale`) and a probing `--delay-method` are refused, by name,
-//! for a plant they do not apply to, before anything runs.
+//! for a plant they do not apply to, before anything runs; so is an oracle
+//! of no runs.
 
 use std::process::Command;
 
@@ -90,6 +91,28 @@ fn a_probing_delay_method_is_refused_for_arm2_and_an_unknown_one_by_name() {
         .expect("runs");
     assert!(!out.status.success(), "fig7 ran with a probe");
     assert!(String::from_utf8_lossy(&out.stderr).contains("no probe task"));
+    // … and on the memory's cross-validation, before it converges a sample.
+    let dir = std::env::temp_dir().join(format!("skillmem-arm-flags-mem-{}", std::process::id()));
+    let out = Command::new(env!("CARGO_BIN_EXE_skillmem-learner"))
+        .args([
+            "experiment",
+            "memory",
+            "--plant",
+            "arm2",
+            "--delay-method",
+            "probe",
+        ])
+        .arg("--out")
+        .arg(&dir)
+        .output()
+        .expect("runs");
+    assert!(!out.status.success(), "experiment memory ran with a probe");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--delay-method") && err.contains("no probe task"),
+        "{err}"
+    );
+    assert!(!dir.join("dataset.json").exists(), "a dataset was made");
     let (ok, err) = ilc(&[
         "--plant",
         "affetto",
@@ -132,4 +155,19 @@ fn a_probing_delay_method_is_refused_for_arm2_and_an_unknown_one_by_name() {
     assert!(!out.status.success(), "fig8b ran without a probe");
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--delay-method cross-correlation"), "{err}");
+}
+
+/// An oracle needs a run per test task: `--oracle-runs 0` is refused by
+/// name before anything runs.
+#[test]
+fn an_oracle_of_no_runs_is_refused_by_name() {
+    let out = Command::new(env!("CARGO_BIN_EXE_skillmem-learner"))
+        .args(["experiment", "fig7", "--quick", "--oracle-runs", "0"])
+        .arg("--out")
+        .arg(std::env::temp_dir().join(format!("skillmem-arm-flags-or-{}", std::process::id())))
+        .output()
+        .expect("runs");
+    assert!(!out.status.success(), "fig7 ran with no oracle run");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--oracle-runs"), "{err}");
 }

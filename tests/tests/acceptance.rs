@@ -162,9 +162,11 @@ fn fig9_shows_the_bootstrapping_effect_on_affetto() {
 /// at 1 too, 0.44 with `start_integrator = "carry"`, 0.64 without the
 /// memory's lead).
 const FIG9_N20_ZERO: f64 = 0.45;
-/// fig9's n = 20 bound against the oracle: 1.38 measured, against an oracle
-/// of 0.226 × zero (2.06 against 0.159 with the probe's pulse delay; issue
-/// 15's bound for n = 30 is 3 ×).
+/// fig9's n = 20 bound against the oracle: 2.02 measured, against the
+/// oracle of three runs per task, 0.154 × zero (1.38 against the one-run
+/// oracle of before, 0.226 × zero, which one unlucky run raised; 2.06
+/// against 0.159 with the probe's pulse delay; issue 15's bound for n = 30
+/// is 3 ×).
 const FIG9_N20_ORACLE: f64 = 2.75;
 
 /// ILC alone on the paper's tuning task (#50, T = 5 s) with the skill's

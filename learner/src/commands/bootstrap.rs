@@ -36,7 +36,8 @@ pub struct BootstrapArgs {
     /// Master seed (11: never used to choose a setting).
     #[arg(long, default_value_t = 11)]
     seed: u64,
-    /// A small run (tests, CI, a first look): fewer repetitions and samples.
+    /// A small run (tests, CI, a first look): fewer repetitions and
+    /// samples, one oracle run per test task.
     #[arg(long)]
     quick: bool,
     /// Output directory [default: out/<figure>].
@@ -101,6 +102,12 @@ pub struct BootstrapArgs {
     /// --patience, --min-gain and --floor-margin apply after it.
     #[arg(long)]
     legacy_stop: bool,
+    /// Independent ILC runs from zero feed-forward per test task in the
+    /// oracle; the run whose best θ replays lowest is the task's oracle,
+    /// replayed afresh [default: 3; 1 with --quick].
+    #[arg(long, value_name = "N",
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100))]
+    oracle_runs: Option<usize>,
     /// fig9: the simulated Affetto's settings (in this process; spawned
     /// edges run their own default plant).
     #[command(flatten)]
@@ -151,6 +158,7 @@ impl BootstrapArgs {
             floor_margin,
             delay,
             legacy_stop,
+            oracle_runs,
             arm,
             edges,
             port,
@@ -246,6 +254,7 @@ impl BootstrapArgs {
             delay_method: delay.delay_method,
             legacy_stop,
             memory_dir: save_memory,
+            oracle_runs: oracle_runs.unwrap_or(if quick { 1 } else { bootstrap::ORACLE_RUNS }),
         };
         let start = Instant::now();
         eprintln!(
@@ -296,10 +305,12 @@ impl BootstrapArgs {
         // The key names every setting the oracle runs with: the skill's whole
         // oracle spec (law, gains, window, DMP, delay method, probe), the plant's
         // model and PID law, the edges and this build's version; v4 since the
-        // probe's bump doubled (a setting of the code, not of the spec).
+        // probe's bump doubled (a setting of the code, not of the spec), v5 since
+        // an oracle takes several runs per task.
         let oracle_key = format!(
-            "{} oracle v4, {} replays ({}): {:?}; Affetto {:?}, derivative {:?}, {edges} edges{}",
+            "{} oracle v5, {} runs, {} replays ({}): {:?}; Affetto {:?}, derivative {:?}, {edges} edges{}",
             figure.name,
+            config.oracle_runs,
             bootstrap::ORACLE_REPLAYS,
             env!("CARGO_PKG_VERSION"),
             bootstrap::oracle_spec(

@@ -44,6 +44,10 @@ pub struct MemoryArgs {
     /// Scales the skill's ILC gains k_P, k_D for the oracle runs [default: 1].
     #[arg(long, default_value_t = 1.0)]
     ilc_gain_scale: f64,
+    /// The delay method of the oracle runs, and of --align when no
+    /// --align-delay-ms is given.
+    #[command(flatten)]
+    delay: super::DelayArgs,
     /// The duration's input features to try: linear, log, reciprocal
     /// (Affetto; arm2 has no duration, its inputs stay linear).
     #[arg(long, value_delimiter = ',', default_value = "linear,log,reciprocal")]
@@ -74,8 +78,9 @@ pub struct MemoryArgs {
     /// duration_s; a skill without that axis runs it as none.
     #[arg(long, value_delimiter = ',', default_value = "none", value_parser = parse_factor)]
     factor: Vec<Option<&'static str>>,
-    /// The delay --align shifts by, ms [default: the skill's delay probe on
-    /// its probe task; arm2 has none: give it].
+    /// The delay --align shifts by, ms [default: the reading of the skill's
+    /// delay probe that --delay-method takes (Affetto's default: the
+    /// correlation lag); arm2 has no probe: give it].
     #[arg(long)]
     align_delay_ms: Option<f64>,
     /// Worker threads (default: all cores).
@@ -100,6 +105,10 @@ impl MemoryArgs {
             .threads
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));
         let law = self.law.map(LawArg::law);
+        let mut spec = (skill.spec)(0);
+        if let Some(m) = self.delay.delay_method {
+            skillmem_lab::experiment::set_delay_method(&mut spec, m)?;
+        }
         let key = DataKey {
             skill: skill.name.into(),
             plant: what,
@@ -112,12 +121,19 @@ impl MemoryArgs {
                 "{:?}",
                 (skill.spec)(0).ilc.gains.scaled(self.ilc_gain_scale)
             ),
+            delay_method: self
+                .delay
+                .delay_method
+                .map_or_else(String::new, |m| m.to_string()),
         };
         let say = |m: &str| eprintln!("memory: {m}");
         let data = memory_cv::dataset(
             figure,
             key,
-            law,
+            memory_cv::ConvergeWith {
+                law,
+                delay_method: self.delay.delay_method,
+            },
             runners.as_ref(),
             threads,
             &self.out.join("dataset.json"),
@@ -158,7 +174,6 @@ impl MemoryArgs {
             data.sets.len()
         ));
         let lead = if self.align.contains(&true) {
-            let spec = (skill.spec)(0);
             let delay_s = match self.align_delay_ms {
                 Some(ms) => ms / 1e3,
                 None => {

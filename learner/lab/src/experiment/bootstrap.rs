@@ -19,20 +19,28 @@
 //!    [`ORACLE_MAX_ROLLOUTS`] rollouts (no tolerance, no stall rule — on
 //!    arm2's #25 at 2 kg the stall rule stopped it at rollout 8, 7.8× above
 //!    what rollout 50 reaches): the best MSE ILC reaches on that very task,
-//!    what a perfect memory could at most give as θ₀. Its best θ is then
-//!    played [`ORACLE_REPLAYS`] more times: `oracle_mse` is the mean MSE of
-//!    those replays over the test set (one plant, the same for every
-//!    repetition), measured as `test_mse` is, one rollout of a θ. The least
-//!    MSE of the run is the luckiest of 50 rollouts where rollouts scatter
-//!    (on the flow model up to 47 % of the PIDF-only MSE between two
-//!    rollouts, `docs/plant.md`) and would set the reference below what any
-//!    θ gives on average; the markdown shows it beside. The replay can
-//!    also sit far above what ILC reached where the learned θ leaves the arm
-//!    off its start pose (the flow model's 20 s tasks, 4–5 × their least;
-//!    `docs/ilc.md`, "A learned θ can leave a joint stuck off its start
-//!    pose"), so the markdown's table per n gives the test MSE against both.
-//!    [`oracle_cached`] keeps it in the output folder (`oracle.json`) for
-//!    the settings that made it.
+//!    what a perfect memory could at most give as θ₀. Each run's best θ is
+//!    played [`ORACLE_REPLAYS`] more times, and of
+//!    [`BootstrapConfig::oracle_runs`] runs (default [`ORACLE_RUNS`], one
+//!    after the other on one plant, the same for every repetition) the one
+//!    whose θ replays lowest is the task's: its θ is played
+//!    [`ORACLE_REPLAYS`] times afresh, and `oracle_mse` is the mean of those
+//!    replays over the test set, measured as `test_mse` is, one rollout of
+//!    a θ. (With one run, its own replays; fresh ones after a choice keep
+//!    the choice's luck out.) One run per task was too few where rollouts
+//!    scatter: on the flow model one run of #50 at 1.6 s ended on a θ whose
+//!    best rollout read 2.97 %² and whose replays 10.2, and the oracle's
+//!    mean rose by 40 % with it (`docs/ilc.md`, "The oracle over three
+//!    runs"). The least MSE of the runs is the luckiest of 150 rollouts
+//!    where rollouts scatter (on the flow model up to 47 % of the
+//!    PIDF-only MSE between two rollouts, `docs/plant.md`) and would set the
+//!    reference below what any θ gives on average; the markdown shows it
+//!    beside. The replay can also sit far above what ILC reached where the
+//!    learned θ leaves the arm off its start pose (the flow model's 20 s
+//!    tasks, 4–5 × their least; `docs/ilc.md`, "A learned θ can leave a
+//!    joint stuck off its start pose"), so the markdown's table per n gives
+//!    the test MSE against both. [`oracle_cached`] keeps it in the output
+//!    folder (`oracle.json`) for the settings that made it.
 //!
 //! Outputs in the `--out` directory, for a figure named `F`:
 //! * `F.csv` — `rep,n,test_mse,zero_ffwd_mse,rollouts,oracle_mse`, one row
@@ -62,6 +70,7 @@ use crate::delay::DelayMethod;
 use crate::optimize::IlcLaw;
 use crate::plot::bootstrap::{BootstrapChart, Stat};
 use crate::record::Recorder;
+use crate::runner::RolloutRunner;
 use crate::skill::{Skill, TaskReport};
 use crate::skills::SkillDef;
 
@@ -121,6 +130,8 @@ pub struct BootstrapConfig {
     /// Keeps each repetition's memory durable in `<dir>/rep<r>` when set
     /// (the same consolidations, journalled).
     pub memory_dir: Option<std::path::PathBuf>,
+    /// Independent ILC runs per test task in the oracle (≥ 1).
+    pub oracle_runs: usize,
 }
 
 impl BootstrapConfig {
@@ -145,6 +156,7 @@ impl BootstrapConfig {
             delay_method: None,
             legacy_stop: false,
             memory_dir: None,
+            oracle_runs: ORACLE_RUNS,
         }
     }
 }
@@ -336,15 +348,21 @@ pub fn oracle_spec(
 
 /// One test task's oracle: what ILC alone from zero feed-forward reaches on
 /// it, in the skill's MSE unit.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct OracleTask {
-    /// The least MSE of its [`ORACLE_MAX_ROLLOUTS`] rollouts.
+    /// The least MSE of the [`ORACLE_MAX_ROLLOUTS`] rollouts of any of its runs.
     pub best: f64,
-    /// The mean MSE of [`ORACLE_REPLAYS`] more rollouts of the best θ: the
-    /// MSE ILC's converged θ gives, measured as `test_mse` is (module doc).
+    /// The mean MSE of [`ORACLE_REPLAYS`] rollouts of the chosen run's best
+    /// θ: the MSE ILC's converged θ gives, measured as `test_mse` is (module
+    /// doc). With one run, its replays; with more, fresh replays after the
+    /// choice, so that the choice's luck does not enter.
     pub replayed: f64,
-    /// The delay its ILC used, s (on Affetto the skill's probe).
+    /// The delay the chosen run's ILC used, s (on Affetto the skill's probe).
     pub delay_s: f64,
+    /// Each run's best θ replayed [`ORACLE_REPLAYS`] times (mean), in run
+    /// order; the chosen run is the least.
+    #[serde(default)]
+    pub runs: Vec<f64>,
 }
 
 /// An oracle cached on disk: the settings that made it, the test set and
@@ -401,14 +419,23 @@ pub const ORACLE_MAX_ROLLOUTS: usize = 50;
 /// Rollouts of the oracle's best θ after its run (module doc).
 pub const ORACLE_REPLAYS: usize = 3;
 
+/// Independent ILC runs per test task in an oracle (module doc): the
+/// default of [`BootstrapConfig::oracle_runs`].
+pub const ORACLE_RUNS: usize = 3;
+
 /// The oracle of every test task (module doc), with the figure's skill and
-/// `config`'s law.
+/// `config`'s law: [`BootstrapConfig::oracle_runs`] runs per task on one
+/// runner, one after the other (the plant goes on from run to run).
 pub fn oracle(
     figure: &Figure,
     config: &BootstrapConfig,
     test: &[Task],
     runners: &RunnerFactory<'_>,
 ) -> anyhow::Result<Vec<OracleTask>> {
+    anyhow::ensure!(
+        config.oracle_runs >= 1,
+        "the oracle needs at least one run per task"
+    );
     let spec = oracle_spec(
         figure,
         config.law,
@@ -417,23 +444,44 @@ pub fn oracle(
         config.delay_method,
     );
     let mut runner = runners();
+    let replay = |runner: &mut (dyn RolloutRunner + Send), task: &Task, theta: &Theta| {
+        let mut sum = 0.0;
+        for _ in 0..ORACLE_REPLAYS {
+            sum += runner
+                .rollout(task, theta)
+                .with_context(|| format!("oracle replay of {:?}", task.0))?
+                .mse();
+        }
+        anyhow::Ok(sum / ORACLE_REPLAYS as f64)
+    };
     test.iter()
         .map(|task| {
-            let mut skill = Skill::new(spec.clone())?;
-            let out = skill
-                .optimize(runner.as_mut(), task)
-                .with_context(|| format!("oracle of {:?}", task.0))?;
-            let mut replayed = 0.0;
-            for _ in 0..ORACLE_REPLAYS {
-                replayed += runner
-                    .rollout(task, &out.best_theta)
-                    .with_context(|| format!("oracle replay of {:?}", task.0))?
-                    .mse();
+            let mut best = f64::INFINITY;
+            let mut runs = Vec::with_capacity(config.oracle_runs);
+            let mut chosen: Option<(f64, Theta, f64)> = None;
+            for run in 0..config.oracle_runs {
+                let mut skill = Skill::new(spec.clone())?;
+                let out = skill
+                    .optimize(runner.as_mut(), task)
+                    .with_context(|| format!("oracle of {:?}, run {}", task.0, run + 1))?;
+                best = best.min(out.best_mse());
+                let replayed = replay(runner.as_mut(), task, &out.best_theta)?;
+                runs.push(replayed);
+                if chosen.as_ref().is_none_or(|c| replayed < c.0) {
+                    chosen = Some((replayed, out.best_theta, out.delay.seconds));
+                }
             }
+            let (least, theta, delay_s) = chosen.expect("at least one run");
+            let replayed = if runs.len() > 1 {
+                replay(runner.as_mut(), task, &theta)?
+            } else {
+                least
+            };
             Ok(OracleTask {
-                best: out.best_mse(),
-                replayed: replayed / ORACLE_REPLAYS as f64,
-                delay_s: out.delay.seconds,
+                best,
+                replayed,
+                delay_s,
+                runs,
             })
         })
         .collect()
@@ -552,7 +600,7 @@ impl BootstrapResult {
         mean(&self.oracle.iter().map(|o| o.replayed).collect::<Vec<_>>())
     }
 
-    /// The mean over the test set of the oracle's least MSE of its run.
+    /// The mean over the test set of the oracle's least MSE of its runs.
     #[must_use]
     pub fn oracle_best_mse(&self) -> f64 {
         mean(&self.oracle.iter().map(|o| o.best).collect::<Vec<_>>())
@@ -738,9 +786,10 @@ pub fn summary(result: &BootstrapResult) -> String {
     let _ = writeln!(s, "Test set: {}.\n", skill.test_set_text);
     let _ = writeln!(s, "Zero feed-forward test MSE: {z:.4e} {unit}\n");
     let o = result.oracle_mse();
+    let runs = result.oracle.first().map_or(0, |t| t.runs.len());
     let _ = writeln!(
         s,
-        "Oracle (ILC alone from zero feed-forward on each test task, {ORACLE_MAX_ROLLOUTS} rollouts, its best θ played {ORACLE_REPLAYS} more times; mean): {o:.4e} {unit} = {:.4} × zero (the least MSE of each run: {:.4e} {unit} = {:.4} × zero)\n",
+        "Oracle (ILC alone from zero feed-forward on each test task, {runs} run(s) of {ORACLE_MAX_ROLLOUTS} rollouts, the best θ of the run that replays lowest played {ORACLE_REPLAYS} times; mean): {o:.4e} {unit} = {:.4} × zero (the least MSE of the runs: {:.4e} {unit} = {:.4} × zero)\n",
         o / z,
         result.oracle_best_mse(),
         result.oracle_best_mse() / z
@@ -792,9 +841,9 @@ pub fn summary(result: &BootstrapResult) -> String {
         );
         let _ = writeln!(
             s,
-            "| τ | test_mse | oracle (θ* replayed) | / oracle | oracle's best of {ORACLE_MAX_ROLLOUTS} | oracle's delay (ms) |"
+            "| τ | test_mse | oracle (θ* replayed) | / oracle | its runs' replays | oracle's least rollout | oracle's delay (ms) |"
         );
-        let _ = writeln!(s, "|---|---|---|---|---|---|");
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|");
         for (i, task) in test.iter().enumerate() {
             let v: Vec<f64> = result.reps.iter().map(|r| r.final_test[i]).collect();
             let t = mean(&v);
@@ -804,9 +853,16 @@ pub fn summary(result: &BootstrapResult) -> String {
                 .map_or((f64::NAN, f64::NAN, f64::NAN), |o| {
                     (o.replayed, o.best, o.delay_s)
                 });
+            let runs = result.oracle.get(i).map_or(String::new(), |o| {
+                o.runs
+                    .iter()
+                    .map(|r| format!("{r:.3e}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            });
             let _ = writeln!(
                 s,
-                "| {} | {t:.4e} | {oi:.4e} | {:.2} | {ob:.4e} | {:.0} |",
+                "| {} | {t:.4e} | {oi:.4e} | {:.2} | {runs} | {ob:.4e} | {:.0} |",
                 super::task_text(task),
                 t / oi,
                 od * 1e3
@@ -865,7 +921,8 @@ mod oracle_tests {
         let config = BootstrapConfig::new(1, 1, 11);
         let first =
             oracle_cached(&FIG7, &config, &test, &runners, &path, "a", &|_| {}).expect("runs");
-        assert_eq!(made.load(Ordering::Relaxed), 1);
+        assert_eq!(made.load(Ordering::Relaxed), 1, "one runner for all runs");
+        assert_eq!(first[0].runs.len(), ORACLE_RUNS);
         let again =
             oracle_cached(&FIG7, &config, &test, &runners, &path, "a", &|_| {}).expect("reads");
         assert_eq!((again, made.load(Ordering::Relaxed)), (first.clone(), 1));
@@ -891,6 +948,81 @@ mod oracle_tests {
             first[0]
         );
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// A runner that plays arm2 (whose rollouts repeat exactly) and scales
+    /// the error of the rollouts whose 1-based index is in `louder` by 2
+    /// (their MSE × 4).
+    struct Louder {
+        inner: Box<dyn RolloutRunner + Send>,
+        calls: usize,
+        louder: std::ops::RangeInclusive<usize>,
+    }
+
+    impl RolloutRunner for Louder {
+        fn rollout(
+            &mut self,
+            task: &Task,
+            theta: &Theta,
+        ) -> Result<skillmem_shared::rollout::RolloutRecord, crate::runner::RunnerError> {
+            self.calls += 1;
+            let mut r = self.inner.rollout(task, theta)?;
+            if self.louder.contains(&self.calls) {
+                let q_ref = r.q_ref.as_slice().to_vec();
+                for (q, q_ref) in r.q.as_mut_slice().iter_mut().zip(q_ref) {
+                    *q = q_ref + 2.0 * (*q - q_ref);
+                }
+            }
+            Ok(r)
+        }
+    }
+
+    /// Of several runs the oracle takes the one whose θ replays lowest and
+    /// plays that θ afresh: a run whose replays were unlucky (here made 4 ×
+    /// louder) is passed over, whichever it is, and its luck does not enter
+    /// the task's oracle. One run keeps its own replays; none is refused.
+    #[test]
+    fn the_oracle_takes_the_run_that_replays_lowest_and_replays_it_afresh() {
+        let test = vec![Task(vec![0.5, 1.0])];
+        let inner = in_process(&FIG7, &PlantConfig::of(FIG7.skill.plant), None).expect("arm2");
+        let run = ORACLE_MAX_ROLLOUTS + ORACLE_REPLAYS;
+        let oracle_with = |runs: usize, louder: std::ops::RangeInclusive<usize>| {
+            let mut config = BootstrapConfig::new(1, 1, 11);
+            config.oracle_runs = runs;
+            let runners = || -> Box<dyn RolloutRunner + Send> {
+                Box::new(Louder {
+                    inner: inner(),
+                    calls: 0,
+                    louder: louder.clone(),
+                })
+            };
+            oracle(&FIG7, &config, &test, &runners)
+        };
+        // The first run's replays are louder: the second run is chosen.
+        let first_unlucky = oracle_with(2, ORACLE_MAX_ROLLOUTS + 1..=run).expect("runs");
+        let o = &first_unlucky[0];
+        assert_eq!(o.runs.len(), 2);
+        approx::assert_relative_eq!(o.runs[0], 4.0 * o.runs[1], max_relative = 1e-9);
+        approx::assert_relative_eq!(o.replayed, o.runs[1], max_relative = 1e-9);
+        // The second run's replays louder: the first is chosen.
+        let second_unlucky = oracle_with(2, run + ORACLE_MAX_ROLLOUTS + 1..=2 * run).expect("runs");
+        let o2 = &second_unlucky[0];
+        approx::assert_relative_eq!(o2.runs[1], 4.0 * o2.runs[0], max_relative = 1e-9);
+        approx::assert_relative_eq!(o2.replayed, o2.runs[0], max_relative = 1e-9);
+        // The fresh replays are louder: the oracle reads them, not the choice's.
+        let fresh_unlucky = oracle_with(2, 2 * run + 1..=2 * run + ORACLE_REPLAYS).expect("runs");
+        approx::assert_relative_eq!(
+            fresh_unlucky[0].replayed,
+            4.0 * fresh_unlucky[0].runs[0],
+            max_relative = 1e-9
+        );
+        // One run: its replays are the oracle's, louder or not.
+        let one = oracle_with(1, ORACLE_MAX_ROLLOUTS + 1..=run).expect("runs");
+        assert_eq!(one[0].runs.len(), 1);
+        approx::assert_relative_eq!(one[0].replayed, one[0].runs[0], max_relative = 1e-12);
+        approx::assert_relative_eq!(one[0].replayed, o.runs[0], max_relative = 1e-9);
+        let none = oracle_with(0, 0..=0).expect_err("no run");
+        assert!(none.to_string().contains("at least one run"), "{none}");
     }
 
     /// `basis` reaches every θ of a run: the skill encodes with K functions

@@ -38,6 +38,7 @@ use skillmem_shared::dmp::{Lead, Theta};
 use skillmem_shared::task::{AxisScale, Task, TaskAxis, TaskSpace};
 
 use super::bootstrap::{self, Figure, RunnerFactory};
+use crate::delay::DelayMethod;
 use crate::optimize::IlcLaw;
 use crate::skill::Skill;
 
@@ -74,6 +75,10 @@ pub struct DataKey {
     /// is not taken for one made after.
     #[serde(default)]
     pub gains: String,
+    /// The ILC's delay method, in words (empty: the skill's; a cache made
+    /// before the method was a setting reads as the skill's then).
+    #[serde(default)]
+    pub delay_method: String,
 }
 
 /// The cross-validation data.
@@ -108,16 +113,29 @@ fn mean(x: impl Iterator<Item = f64>) -> f64 {
     s / n.max(1) as f64
 }
 
+/// The ILC settings the samples converge with, beside the key's gain scale
+/// (each `None`: the skill's).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ConvergeWith {
+    /// The update law.
+    pub law: Option<IlcLaw>,
+    /// The delay method.
+    pub delay_method: Option<DelayMethod>,
+}
+
 fn converge(
     figure: &Figure,
-    law: Option<IlcLaw>,
+    with: ConvergeWith,
     gain_scale: f64,
     runner: &mut dyn crate::runner::RolloutRunner,
     task: &Task,
 ) -> anyhow::Result<Converged> {
     // The oracle's settings with the stall rule before issue 15 (3 × 1 %):
     // the samples of docs/memory.md; 50 rollouts each would triple the data's cost.
-    let mut spec = bootstrap::oracle_spec(figure, law, Some(gain_scale), None, None);
+    let mut spec = bootstrap::oracle_spec(figure, with.law, Some(gain_scale), None, None);
+    if let Some(m) = with.delay_method {
+        super::set_delay_method(&mut spec, m)?;
+    }
     spec.ilc.stop.patience = bootstrap::LEGACY_PATIENCE;
     spec.ilc.stop.min_gain = bootstrap::LEGACY_MIN_GAIN;
     let mut skill = Skill::new(spec)?;
@@ -131,11 +149,12 @@ fn converge(
     })
 }
 
-/// Makes the data (or reads them from `cache` when its key matches).
+/// Makes the data, every sample converged `with` those ILC settings (or
+/// reads them from `cache` when its key matches).
 pub fn dataset(
     figure: &Figure,
     key: DataKey,
-    law: Option<IlcLaw>,
+    with: ConvergeWith,
     runners: &RunnerFactory<'_>,
     threads: usize,
     cache: &Path,
@@ -176,7 +195,7 @@ pub fn dataset(
         threads,
         &|i| {
             let mut runner = runners();
-            converge(figure, law, key.gain_scale, runner.as_mut(), &all[i])
+            converge(figure, with, key.gain_scale, runner.as_mut(), &all[i])
         },
         &|_| {
             let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
@@ -599,7 +618,7 @@ pub fn write(
     let mut md = format!(
         "# The memory's representation by cross-validation\n\n\
          {} skill, {}; seeds {:?} × {} repetitions × {} samples, each sample and test task \
-         converged by the oracle ({} law, the skill's ILC gains × {}). Test set: oracle {:.4e}, zero feed-forward {:.4e} \
+         converged by the oracle ({} law, the skill's ILC gains × {}, delay method {}). Test set: oracle {:.4e}, zero feed-forward {:.4e} \
          ({:.4} × zero).\n\n\
          The oracle's θ* played again (3 rollouts per test task): {:.4e} = {:.2} × the oracle \
          (the oracle's MSE is the best of its rollouts).\n\n\
@@ -613,6 +632,11 @@ pub fn write(
         k.samples,
         k.law,
         k.gain_scale,
+        if k.delay_method.is_empty() {
+            "the skill's"
+        } else {
+            &k.delay_method
+        },
         oracle,
         zero,
         oracle / zero,
