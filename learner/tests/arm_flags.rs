@@ -113,6 +113,23 @@ fn a_probing_delay_method_is_refused_for_arm2_and_an_unknown_one_by_name() {
         "{err}"
     );
     assert!(!dir.join("dataset.json").exists(), "a dataset was made");
+    // --align needs a probe reading or a delay: arm2 gives neither.
+    let out = Command::new(env!("CARGO_BIN_EXE_skillmem-learner"))
+        .args(["experiment", "memory", "--plant", "arm2", "--align", "true"])
+        .arg("--out")
+        .arg(&dir)
+        .output()
+        .expect("runs");
+    assert!(
+        !out.status.success(),
+        "experiment memory aligned without a delay"
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--align-delay-ms") && err.contains("cross-correlation"),
+        "{err}"
+    );
+    assert!(!dir.join("dataset.json").exists(), "a dataset was made");
     let (ok, err) = ilc(&[
         "--plant",
         "affetto",

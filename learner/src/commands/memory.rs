@@ -121,11 +121,17 @@ impl MemoryArgs {
                 "{:?}",
                 (skill.spec)(0).ilc.gains.scaled(self.ilc_gain_scale)
             ),
-            delay_method: self
-                .delay
-                .delay_method
-                .map_or_else(String::new, |m| m.to_string()),
+            delay_method: spec.ilc.delay_method.to_string(),
         };
+        // --align reads the probe only after the samples converged: refuse a
+        // method without a probe reading before.
+        anyhow::ensure!(
+            !self.align.contains(&true)
+                || self.align_delay_ms.is_some()
+                || spec.ilc.delay_method.probes(),
+            "--align true needs --align-delay-ms here: the delay method {} reads no probe",
+            spec.ilc.delay_method
+        );
         let say = |m: &str| eprintln!("memory: {m}");
         let data = memory_cv::dataset(
             figure,

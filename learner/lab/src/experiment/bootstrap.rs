@@ -31,8 +31,8 @@
 //!    scatter: on the flow model one run of #50 at 1.6 s ended on a θ whose
 //!    best rollout read 2.97 %² and whose replays 10.2, and the oracle's
 //!    mean rose by 40 % with it (`docs/ilc.md`, "The oracle over three
-//!    runs"). The least MSE of the runs is the luckiest of 150 rollouts
-//!    where rollouts scatter (on the flow model up to 47 % of the
+//!    runs"). The least MSE of the runs is the luckiest of their
+//!    `oracle_runs` × 50 rollouts (150 by default) where rollouts scatter (on the flow model up to 47 % of the
 //!    PIDF-only MSE between two rollouts, `docs/plant.md`) and would set the
 //!    reference below what any θ gives on average; the markdown shows it
 //!    beside. The replay can also sit far above what ILC reached where the
@@ -363,6 +363,9 @@ pub struct OracleTask {
     /// order; the chosen run is the least.
     #[serde(default)]
     pub runs: Vec<f64>,
+    /// The chosen run's index in `runs`.
+    #[serde(default)]
+    pub chosen: usize,
 }
 
 /// An oracle cached on disk: the settings that made it, the test set and
@@ -416,7 +419,8 @@ pub fn oracle_cached(
 /// Most rollouts of an oracle run.
 pub const ORACLE_MAX_ROLLOUTS: usize = 50;
 
-/// Rollouts of the oracle's best θ after its run (module doc).
+/// Rollouts of a run's best θ after the run, and of the chosen θ after the
+/// choice (module doc).
 pub const ORACLE_REPLAYS: usize = 3;
 
 /// Independent ILC runs per test task in an oracle (module doc): the
@@ -434,7 +438,7 @@ pub fn oracle(
 ) -> anyhow::Result<Vec<OracleTask>> {
     anyhow::ensure!(
         config.oracle_runs >= 1,
-        "the oracle needs at least one run per task"
+        "oracle_runs is 0: the oracle needs at least one run per task"
     );
     let spec = oracle_spec(
         figure,
@@ -458,7 +462,7 @@ pub fn oracle(
         .map(|task| {
             let mut best = f64::INFINITY;
             let mut runs = Vec::with_capacity(config.oracle_runs);
-            let mut chosen: Option<(f64, Theta, f64)> = None;
+            let mut chosen: Option<(usize, f64, Theta, f64)> = None;
             for run in 0..config.oracle_runs {
                 let mut skill = Skill::new(spec.clone())?;
                 let out = skill
@@ -467,11 +471,15 @@ pub fn oracle(
                 best = best.min(out.best_mse());
                 let replayed = replay(runner.as_mut(), task, &out.best_theta)?;
                 runs.push(replayed);
-                if chosen.as_ref().is_none_or(|c| replayed < c.0) {
-                    chosen = Some((replayed, out.best_theta, out.delay.seconds));
+                // A NaN replay (a rollout that diverged) is never the least.
+                if chosen
+                    .as_ref()
+                    .is_none_or(|c| replayed.total_cmp(&c.1).is_lt())
+                {
+                    chosen = Some((run, replayed, out.best_theta, out.delay.seconds));
                 }
             }
-            let (least, theta, delay_s) = chosen.expect("at least one run");
+            let (chosen, least, theta, delay_s) = chosen.expect("at least one run");
             let replayed = if runs.len() > 1 {
                 replay(runner.as_mut(), task, &theta)?
             } else {
@@ -482,6 +490,7 @@ pub fn oracle(
                 replayed,
                 delay_s,
                 runs,
+                chosen,
             })
         })
         .collect()
@@ -856,7 +865,15 @@ pub fn summary(result: &BootstrapResult) -> String {
             let runs = result.oracle.get(i).map_or(String::new(), |o| {
                 o.runs
                     .iter()
-                    .map(|r| format!("{r:.3e}"))
+                    .enumerate()
+                    .map(|(k, r)| {
+                        let mark = if k == o.chosen && o.runs.len() > 1 {
+                            " (chosen)"
+                        } else {
+                            ""
+                        };
+                        format!("{r:.3e}{mark}")
+                    })
                     .collect::<Vec<_>>()
                     .join(", ")
             });
@@ -957,6 +974,8 @@ mod oracle_tests {
         inner: Box<dyn RolloutRunner + Send>,
         calls: usize,
         louder: std::ops::RangeInclusive<usize>,
+        /// Every runner's rollouts.
+        total: std::sync::Arc<AtomicUsize>,
     }
 
     impl RolloutRunner for Louder {
@@ -966,6 +985,7 @@ mod oracle_tests {
             theta: &Theta,
         ) -> Result<skillmem_shared::rollout::RolloutRecord, crate::runner::RunnerError> {
             self.calls += 1;
+            self.total.fetch_add(1, Ordering::Relaxed);
             let mut r = self.inner.rollout(task, theta)?;
             if self.louder.contains(&self.calls) {
                 let q_ref = r.q_ref.as_slice().to_vec();
@@ -986,7 +1006,9 @@ mod oracle_tests {
         let test = vec![Task(vec![0.5, 1.0])];
         let inner = in_process(&FIG7, &PlantConfig::of(FIG7.skill.plant), None).expect("arm2");
         let run = ORACLE_MAX_ROLLOUTS + ORACLE_REPLAYS;
+        let total = std::sync::Arc::new(AtomicUsize::new(0));
         let oracle_with = |runs: usize, louder: std::ops::RangeInclusive<usize>| {
+            total.store(0, Ordering::Relaxed);
             let mut config = BootstrapConfig::new(1, 1, 11);
             config.oracle_runs = runs;
             let runners = || -> Box<dyn RolloutRunner + Send> {
@@ -994,6 +1016,7 @@ mod oracle_tests {
                     inner: inner(),
                     calls: 0,
                     louder: louder.clone(),
+                    total: total.clone(),
                 })
             };
             oracle(&FIG7, &config, &test, &runners)
@@ -1001,16 +1024,20 @@ mod oracle_tests {
         // The first run's replays are louder: the second run is chosen.
         let first_unlucky = oracle_with(2, ORACLE_MAX_ROLLOUTS + 1..=run).expect("runs");
         let o = &first_unlucky[0];
-        assert_eq!(o.runs.len(), 2);
+        assert_eq!((o.runs.len(), o.chosen), (2, 1));
+        // Each run its ILC's rollouts and its replays, then the fresh replays.
+        assert_eq!(total.load(Ordering::Relaxed), 2 * run + ORACLE_REPLAYS);
         approx::assert_relative_eq!(o.runs[0], 4.0 * o.runs[1], max_relative = 1e-9);
         approx::assert_relative_eq!(o.replayed, o.runs[1], max_relative = 1e-9);
         // The second run's replays louder: the first is chosen.
         let second_unlucky = oracle_with(2, run + ORACLE_MAX_ROLLOUTS + 1..=2 * run).expect("runs");
         let o2 = &second_unlucky[0];
+        assert_eq!(o2.chosen, 0);
         approx::assert_relative_eq!(o2.runs[1], 4.0 * o2.runs[0], max_relative = 1e-9);
         approx::assert_relative_eq!(o2.replayed, o2.runs[0], max_relative = 1e-9);
         // The fresh replays are louder: the oracle reads them, not the choice's.
         let fresh_unlucky = oracle_with(2, 2 * run + 1..=2 * run + ORACLE_REPLAYS).expect("runs");
+        assert_eq!(fresh_unlucky[0].chosen, 0, "equal replays: the first run");
         approx::assert_relative_eq!(
             fresh_unlucky[0].replayed,
             4.0 * fresh_unlucky[0].runs[0],
@@ -1019,6 +1046,11 @@ mod oracle_tests {
         // One run: its replays are the oracle's, louder or not.
         let one = oracle_with(1, ORACLE_MAX_ROLLOUTS + 1..=run).expect("runs");
         assert_eq!(one[0].runs.len(), 1);
+        assert_eq!(
+            total.load(Ordering::Relaxed),
+            run,
+            "one run: no fresh replays"
+        );
         approx::assert_relative_eq!(one[0].replayed, one[0].runs[0], max_relative = 1e-12);
         approx::assert_relative_eq!(one[0].replayed, o.runs[0], max_relative = 1e-9);
         let none = oracle_with(0, 0..=0).expect_err("no run");

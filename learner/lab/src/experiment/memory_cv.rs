@@ -4,8 +4,9 @@
 //! **Data.** For each tuning seed and repetition, the training tasks a
 //! bootstrap figure would draw ([`bootstrap::rep_seed`], [`bootstrap::task_order`]),
 //! each with its θ* (ILC from zero feed-forward with the oracle's settings,
-//! [`bootstrap::oracle_spec`], but ended by the stall rule of 3 rollouts
-//! without 1 %, as when `docs/memory.md` was measured); and the test set's
+//! [`bootstrap::oracle_spec`] with `--delay-method`'s method where one is
+//! given, but ended by the stall rule of 3 rollouts without 1 %, as when
+//! `docs/memory.md` was measured; one run per task); and the test set's
 //! θ* and MSE. The
 //! data are cached in `DIR/dataset.json` for the settings that made them,
 //! so a new grid reuses them.
@@ -75,8 +76,9 @@ pub struct DataKey {
     /// is not taken for one made after.
     #[serde(default)]
     pub gains: String,
-    /// The ILC's delay method, in words (empty: the skill's; a cache made
-    /// before the method was a setting reads as the skill's then).
+    /// The ILC's delay method, as its flag spells it (the skill's or
+    /// `--delay-method`; a cache made before it was a setting reads empty and
+    /// is made again).
     #[serde(default)]
     pub delay_method: String,
 }
@@ -632,11 +634,7 @@ pub fn write(
         k.samples,
         k.law,
         k.gain_scale,
-        if k.delay_method.is_empty() {
-            "the skill's"
-        } else {
-            &k.delay_method
-        },
+        k.delay_method,
         oracle,
         zero,
         oracle / zero,
