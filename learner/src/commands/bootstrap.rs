@@ -306,9 +306,9 @@ impl BootstrapArgs {
         // oracle spec (law, gains, window, DMP, delay method, probe), the plant's
         // model and PID law, the edges and this build's version; v4 since the
         // probe's bump doubled (a setting of the code, not of the spec), v5 since
-        // an oracle takes several runs per task.
+        // an oracle takes several runs per task, v6 since it records its chosen one.
         let oracle_key = format!(
-            "{} oracle v5, {} runs, {} replays ({}): {:?}; Affetto {:?}, derivative {:?}, {edges} edges{}",
+            "{} oracle v6, {} runs, {} replays ({}): {:?}; Affetto {:?}, derivative {:?}, {edges} edges{}",
             figure.name,
             config.oracle_runs,
             bootstrap::ORACLE_REPLAYS,
