@@ -5,18 +5,27 @@
 
 use std::process::Command;
 
-fn ilc(args: &[&str]) -> (bool, String) {
+/// `skillmem-learner experiment <args> --out <temp>/skillmem-arm-flags-<tag>-<pid>`:
+/// whether it succeeded, its stderr and the output directory.
+fn experiment(tag: &str, args: &[&str]) -> (bool, String, std::path::PathBuf) {
+    let dir = std::env::temp_dir().join(format!("skillmem-arm-flags-{tag}-{}", std::process::id()));
     let out = Command::new(env!("CARGO_BIN_EXE_skillmem-learner"))
-        .args(["experiment", "ilc", "--shape", "50"])
+        .arg("experiment")
         .args(args)
         .arg("--out")
-        .arg(std::env::temp_dir().join(format!("skillmem-arm-flags-{}", std::process::id())))
+        .arg(&dir)
         .output()
         .expect("runs");
     (
         out.status.success(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
+        dir,
     )
+}
+
+fn ilc(args: &[&str]) -> (bool, String) {
+    let (ok, err, _) = experiment("ilc", &[&["ilc", "--shape", "50"], args].concat());
+    (ok, err)
 }
 
 #[test]
@@ -83,48 +92,23 @@ fn a_probing_delay_method_is_refused_for_arm2_and_an_unknown_one_by_name() {
             "{err}"
         );
     }
-    let out = Command::new(env!("CARGO_BIN_EXE_skillmem-learner"))
-        .args(["experiment", "fig7", "--quick", "--delay-method", "probe"])
-        .arg("--out")
-        .arg(std::env::temp_dir().join(format!("skillmem-arm-flags-7-{}", std::process::id())))
-        .output()
-        .expect("runs");
-    assert!(!out.status.success(), "fig7 ran with a probe");
-    assert!(String::from_utf8_lossy(&out.stderr).contains("no probe task"));
+    let (ok, err, _) = experiment("7", &["fig7", "--quick", "--delay-method", "probe"]);
+    assert!(!ok, "fig7 ran with a probe");
+    assert!(err.contains("no probe task"), "{err}");
     // … and on the memory's cross-validation, before it converges a sample.
-    let dir = std::env::temp_dir().join(format!("skillmem-arm-flags-mem-{}", std::process::id()));
-    let out = Command::new(env!("CARGO_BIN_EXE_skillmem-learner"))
-        .args([
-            "experiment",
-            "memory",
-            "--plant",
-            "arm2",
-            "--delay-method",
-            "probe",
-        ])
-        .arg("--out")
-        .arg(&dir)
-        .output()
-        .expect("runs");
-    assert!(!out.status.success(), "experiment memory ran with a probe");
-    let err = String::from_utf8_lossy(&out.stderr);
+    let (ok, err, dir) = experiment(
+        "mem",
+        &["memory", "--plant", "arm2", "--delay-method", "probe"],
+    );
+    assert!(!ok, "experiment memory ran with a probe");
     assert!(
         err.contains("--delay-method") && err.contains("no probe task"),
         "{err}"
     );
     assert!(!dir.join("dataset.json").exists(), "a dataset was made");
     // --align needs a probe reading or a delay: arm2 gives neither.
-    let out = Command::new(env!("CARGO_BIN_EXE_skillmem-learner"))
-        .args(["experiment", "memory", "--plant", "arm2", "--align", "true"])
-        .arg("--out")
-        .arg(&dir)
-        .output()
-        .expect("runs");
-    assert!(
-        !out.status.success(),
-        "experiment memory aligned without a delay"
-    );
-    let err = String::from_utf8_lossy(&out.stderr);
+    let (ok, err, dir) = experiment("mem", &["memory", "--plant", "arm2", "--align", "true"]);
+    assert!(!ok, "experiment memory aligned without a delay");
     assert!(
         err.contains("--align-delay-ms") && err.contains("cross-correlation"),
         "{err}"
@@ -157,20 +141,11 @@ fn a_probing_delay_method_is_refused_for_arm2_and_an_unknown_one_by_name() {
         "{err}"
     );
     // fig8b runs its grid on one probed delay.
-    let out = Command::new(env!("CARGO_BIN_EXE_skillmem-learner"))
-        .args([
-            "experiment",
-            "fig8b",
-            "--quick",
-            "--delay-method",
-            "cross-correlation",
-        ])
-        .arg("--out")
-        .arg(std::env::temp_dir().join(format!("skillmem-arm-flags-8b-{}", std::process::id())))
-        .output()
-        .expect("runs");
-    assert!(!out.status.success(), "fig8b ran without a probe");
-    let err = String::from_utf8_lossy(&out.stderr);
+    let (ok, err, _) = experiment(
+        "8b",
+        &["fig8b", "--quick", "--delay-method", "cross-correlation"],
+    );
+    assert!(!ok, "fig8b ran without a probe");
     assert!(err.contains("--delay-method cross-correlation"), "{err}");
 }
 
@@ -178,13 +153,7 @@ fn a_probing_delay_method_is_refused_for_arm2_and_an_unknown_one_by_name() {
 /// name before anything runs.
 #[test]
 fn an_oracle_of_no_runs_is_refused_by_name() {
-    let out = Command::new(env!("CARGO_BIN_EXE_skillmem-learner"))
-        .args(["experiment", "fig7", "--quick", "--oracle-runs", "0"])
-        .arg("--out")
-        .arg(std::env::temp_dir().join(format!("skillmem-arm-flags-or-{}", std::process::id())))
-        .output()
-        .expect("runs");
-    assert!(!out.status.success(), "fig7 ran with no oracle run");
-    let err = String::from_utf8_lossy(&out.stderr);
+    let (ok, err, _) = experiment("or", &["fig7", "--quick", "--oracle-runs", "0"]);
+    assert!(!ok, "fig7 ran with no oracle run");
     assert!(err.contains("--oracle-runs"), "{err}");
 }
