@@ -162,8 +162,8 @@ fn fig9_shows_the_bootstrapping_effect_on_affetto() {
 /// at 1 too, 0.44 with `start_integrator = "carry"`, 0.64 without the
 /// memory's lead).
 const FIG9_N20_ZERO: f64 = 0.45;
-/// fig9's n = 20 bound against the oracle: 2.02 measured, against the
-/// oracle of three runs per task, 0.154 × zero (1.38 against the one-run
+/// fig9's n = 20 bound against the oracle: 1.82 measured, against the
+/// oracle of three runs per task, 0.171 × zero (1.38 against the one-run
 /// oracle of before, 0.226 × zero, which one unlucky run raised; 2.06
 /// against 0.159 with the probe's pulse delay; issue 15's bound for n = 30
 /// is 3 ×).

@@ -103,8 +103,8 @@ pub struct BootstrapArgs {
     #[arg(long)]
     legacy_stop: bool,
     /// Independent ILC runs from zero feed-forward per test task in the
-    /// oracle; the run whose best θ replays lowest is the task's oracle,
-    /// replayed afresh [default: 3; 1 with --quick].
+    /// oracle; the run whose best θ replays lowest (3 rollouts) is the
+    /// task's oracle, replayed 10 times afresh [default: 3; 1 with --quick].
     #[arg(long, value_name = "N",
           value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100))]
     oracle_runs: Option<usize>,
@@ -306,12 +306,14 @@ impl BootstrapArgs {
         // oracle spec (law, gains, window, DMP, delay method, probe), the plant's
         // model and PID law, the edges and this build's version; v4 since the
         // probe's bump doubled (a setting of the code, not of the spec), v5 since
-        // an oracle takes several runs per task, v6 since it records its chosen one.
+        // an oracle takes several runs per task, v6 since it records its chosen
+        // one, v7 since the chosen θ is replayed ten times.
         let oracle_key = format!(
-            "{} oracle v6, {} runs, {} replays ({}): {:?}; Affetto {:?}, derivative {:?}, {edges} edges{}",
+            "{} oracle v7, {} runs, {} + {} replays ({}): {:?}; Affetto {:?}, derivative {:?}, {edges} edges{}",
             figure.name,
             config.oracle_runs,
             bootstrap::ORACLE_REPLAYS,
+            bootstrap::ORACLE_FRESH_REPLAYS,
             env!("CARGO_PKG_VERSION"),
             bootstrap::oracle_spec(
                 figure,

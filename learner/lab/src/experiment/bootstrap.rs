@@ -19,20 +19,21 @@
 //!    [`ORACLE_MAX_ROLLOUTS`] rollouts (no tolerance, no stall rule — on
 //!    arm2's #25 at 2 kg the stall rule stopped it at rollout 8, 7.8× above
 //!    what rollout 50 reaches): the best MSE ILC reaches on that very task,
-//!    what a perfect memory could at most give as θ₀. Each run's best θ is
-//!    played [`ORACLE_REPLAYS`] more times, and of
+//!    what a perfect memory could at most give as θ₀. Of
 //!    [`BootstrapConfig::oracle_runs`] runs (default [`ORACLE_RUNS`], one
 //!    after the other on one plant, the same for every repetition) the one
-//!    whose θ replays lowest is the task's: its θ is played
-//!    [`ORACLE_REPLAYS`] times afresh, and `oracle_mse` is the mean of those
-//!    replays over the test set, measured as `test_mse` is, one rollout of
-//!    a θ. (With one run, its own replays; fresh ones after a choice keep
-//!    the choice's luck out.) One run per task was too few where rollouts
-//!    scatter: on the flow model one run of #50 at 1.6 s ended on a θ whose
-//!    best rollout read 2.97 %² and whose replays 10.2, and the oracle's
-//!    mean rose by 40 % with it (`docs/ilc.md`, "The oracle over three
-//!    runs"). The least MSE of the runs is the luckiest of their
-//!    `oracle_runs` × 50 rollouts (150 by default) where rollouts scatter (on the flow model up to 47 % of the
+//!    whose best θ replays lowest in [`ORACLE_REPLAYS`] rollouts is the
+//!    task's; its θ is played [`ORACLE_FRESH_REPLAYS`] times afresh (with
+//!    one run, that many times and no choice), and `oracle_mse` is the mean
+//!    of those replays over the test set, measured as `test_mse` is, one
+//!    rollout of a θ. Fresh replays keep the choice's luck out, and ten of
+//!    them average a θ's scatter as ten repetitions average `test_mse`.
+//!    One run per task was too few where rollouts scatter: on the flow model
+//!    one run of #50 at 1.6 s ended on a θ whose best rollout read 2.97 %²
+//!    and whose replays 10.2, and the oracle's mean rose by 40 % with it
+//!    (`docs/ilc.md`, "The oracle over three runs"). The least MSE of the
+//!    runs is the luckiest of their `oracle_runs` × 50 rollouts (150 by
+//!    default) where rollouts scatter (on the flow model up to 47 % of the
 //!    PIDF-only MSE between two rollouts, `docs/plant.md`) and would set the
 //!    reference below what any θ gives on average; the markdown shows it
 //!    beside. The replay can also sit far above what ILC reached where the
@@ -352,15 +353,15 @@ pub fn oracle_spec(
 pub struct OracleTask {
     /// The least MSE of the [`ORACLE_MAX_ROLLOUTS`] rollouts of any of its runs.
     pub best: f64,
-    /// The mean MSE of [`ORACLE_REPLAYS`] rollouts of the chosen run's best
-    /// θ: the MSE ILC's converged θ gives, measured as `test_mse` is (module
-    /// doc). With one run, its replays; with more, fresh replays after the
+    /// The mean MSE of [`ORACLE_FRESH_REPLAYS`] rollouts of the chosen run's
+    /// best θ: the MSE ILC's converged θ gives, measured as `test_mse` is
+    /// (module doc). With more than one run they are played after the
     /// choice, so that the choice's luck does not enter.
     pub replayed: f64,
     /// The delay the chosen run's ILC used, s (on Affetto the skill's probe).
     pub delay_s: f64,
     /// Each run's best θ replayed [`ORACLE_REPLAYS`] times (mean), in run
-    /// order; the chosen run is the least.
+    /// order; the chosen run is the least. With one run, `[replayed]`.
     #[serde(default)]
     pub runs: Vec<f64>,
     /// The chosen run's index in `runs`.
@@ -419,9 +420,14 @@ pub fn oracle_cached(
 /// Most rollouts of an oracle run.
 pub const ORACLE_MAX_ROLLOUTS: usize = 50;
 
-/// Rollouts of a run's best θ after the run, and of the chosen θ after the
-/// choice (module doc).
+/// Rollouts of each run's best θ after the run, for the choice among
+/// several runs (module doc).
 pub const ORACLE_REPLAYS: usize = 3;
+
+/// Rollouts of the chosen θ after the choice (of the one run's θ when there
+/// is one): `oracle_mse`'s, as many as the paper's repetitions that average
+/// a `test_mse` (module doc).
+pub const ORACLE_FRESH_REPLAYS: usize = 10;
 
 /// Independent ILC runs per test task in an oracle (module doc): the
 /// default of [`BootstrapConfig::oracle_runs`].
@@ -448,15 +454,21 @@ pub fn oracle(
         config.delay_method,
     );
     let mut runner = runners();
-    let replay = |runner: &mut (dyn RolloutRunner + Send), task: &Task, theta: &Theta| {
+    let replay = |runner: &mut (dyn RolloutRunner + Send), task: &Task, theta: &Theta, n| {
         let mut sum = 0.0;
-        for _ in 0..ORACLE_REPLAYS {
+        for _ in 0..n {
             sum += runner
                 .rollout(task, theta)
                 .with_context(|| format!("oracle replay of {:?}", task.0))?
                 .mse();
         }
-        anyhow::Ok(sum / ORACLE_REPLAYS as f64)
+        anyhow::Ok(sum / n as f64)
+    };
+    // One run needs no choice: its θ is replayed for the oracle only.
+    let choice_replays = if config.oracle_runs > 1 {
+        ORACLE_REPLAYS
+    } else {
+        ORACLE_FRESH_REPLAYS
     };
     test.iter()
         .map(|task| {
@@ -469,7 +481,7 @@ pub fn oracle(
                     .optimize(runner.as_mut(), task)
                     .with_context(|| format!("oracle of {:?}, run {}", task.0, run + 1))?;
                 best = best.min(out.best_mse());
-                let replayed = replay(runner.as_mut(), task, &out.best_theta)?;
+                let replayed = replay(runner.as_mut(), task, &out.best_theta, choice_replays)?;
                 runs.push(replayed);
                 // A NaN replay (a rollout that diverged) is never the least.
                 if chosen
@@ -481,7 +493,7 @@ pub fn oracle(
             }
             let (chosen, least, theta, delay_s) = chosen.expect("at least one run");
             let replayed = if runs.len() > 1 {
-                replay(runner.as_mut(), task, &theta)?
+                replay(runner.as_mut(), task, &theta, ORACLE_FRESH_REPLAYS)?
             } else {
                 least
             };
@@ -798,7 +810,7 @@ pub fn summary(result: &BootstrapResult) -> String {
     let runs = result.oracle.first().map_or(0, |t| t.runs.len());
     let _ = writeln!(
         s,
-        "Oracle (ILC alone from zero feed-forward on each test task, {runs} run(s) of {ORACLE_MAX_ROLLOUTS} rollouts, the best θ of the run that replays lowest played {ORACLE_REPLAYS} times; mean): {o:.4e} {unit} = {:.4} × zero (the least MSE of the runs: {:.4e} {unit} = {:.4} × zero)\n",
+        "Oracle (ILC alone from zero feed-forward on each test task, {runs} run(s) of {ORACLE_MAX_ROLLOUTS} rollouts, the best θ of the run that replays lowest in {ORACLE_REPLAYS} played {ORACLE_FRESH_REPLAYS} times afresh; mean): {o:.4e} {unit} = {:.4} × zero (the least MSE of the runs: {:.4e} {unit} = {:.4} × zero)\n",
         o / z,
         result.oracle_best_mse(),
         result.oracle_best_mse() / z
@@ -1006,6 +1018,7 @@ mod oracle_tests {
         let test = vec![Task(vec![0.5, 1.0])];
         let inner = in_process(&FIG7, &PlantConfig::of(FIG7.skill.plant), None).expect("arm2");
         let run = ORACLE_MAX_ROLLOUTS + ORACLE_REPLAYS;
+        let fresh = ORACLE_FRESH_REPLAYS;
         let total = std::sync::Arc::new(AtomicUsize::new(0));
         let oracle_with = |runs: usize, louder: std::ops::RangeInclusive<usize>| {
             total.store(0, Ordering::Relaxed);
@@ -1026,7 +1039,7 @@ mod oracle_tests {
         let o = &first_unlucky[0];
         assert_eq!((o.runs.len(), o.chosen), (2, 1));
         // Each run its ILC's rollouts and its replays, then the fresh replays.
-        assert_eq!(total.load(Ordering::Relaxed), 2 * run + ORACLE_REPLAYS);
+        assert_eq!(total.load(Ordering::Relaxed), 2 * run + fresh);
         approx::assert_relative_eq!(o.runs[0], 4.0 * o.runs[1], max_relative = 1e-9);
         approx::assert_relative_eq!(o.replayed, o.runs[1], max_relative = 1e-9);
         // The second run's replays louder: the first is chosen.
@@ -1036,23 +1049,24 @@ mod oracle_tests {
         approx::assert_relative_eq!(o2.runs[1], 4.0 * o2.runs[0], max_relative = 1e-9);
         approx::assert_relative_eq!(o2.replayed, o2.runs[0], max_relative = 1e-9);
         // The fresh replays are louder: the oracle reads them, not the choice's.
-        let fresh_unlucky = oracle_with(2, 2 * run + 1..=2 * run + ORACLE_REPLAYS).expect("runs");
+        let fresh_unlucky = oracle_with(2, 2 * run + 1..=2 * run + fresh).expect("runs");
         assert_eq!(fresh_unlucky[0].chosen, 0, "equal replays: the first run");
         approx::assert_relative_eq!(
             fresh_unlucky[0].replayed,
             4.0 * fresh_unlucky[0].runs[0],
             max_relative = 1e-9
         );
-        // One run: its replays are the oracle's, louder or not.
-        let one = oracle_with(1, ORACLE_MAX_ROLLOUTS + 1..=run).expect("runs");
-        assert_eq!(one[0].runs.len(), 1);
+        // One run: no choice, its θ's replays are the oracle's, louder or not.
+        let one =
+            oracle_with(1, ORACLE_MAX_ROLLOUTS + 1..=ORACLE_MAX_ROLLOUTS + fresh).expect("runs");
+        assert_eq!((one[0].runs.len(), one[0].chosen), (1, 0));
         assert_eq!(
             total.load(Ordering::Relaxed),
-            run,
-            "one run: no fresh replays"
+            ORACLE_MAX_ROLLOUTS + fresh,
+            "one run: no replays for a choice"
         );
         approx::assert_relative_eq!(one[0].replayed, one[0].runs[0], max_relative = 1e-12);
-        approx::assert_relative_eq!(one[0].replayed, o.runs[0], max_relative = 1e-9);
+        approx::assert_relative_eq!(one[0].replayed, 4.0 * o.runs[1], max_relative = 1e-9);
         let none = oracle_with(0, 0..=0).expect_err("no run");
         assert!(none.to_string().contains("at least one run"), "{none}");
     }
