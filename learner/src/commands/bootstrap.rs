@@ -104,7 +104,8 @@ pub struct BootstrapArgs {
     legacy_stop: bool,
     /// Independent ILC runs from zero feed-forward per test task in the
     /// oracle; the run whose best θ replays lowest (3 rollouts) is the
-    /// task's oracle, replayed 10 times afresh [default: 3; 1 with --quick].
+    /// task's oracle, replayed 10 times afresh (N = 1: its θ replayed 10
+    /// times, no choice) [default: 3; 1 with --quick].
     #[arg(long, value_name = "N",
           value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100))]
     oracle_runs: Option<usize>,

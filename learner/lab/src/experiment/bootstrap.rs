@@ -38,7 +38,7 @@
 //!    reference below what any θ gives on average; the markdown shows it
 //!    beside. The replay can also sit far above what ILC reached where the
 //!    learned θ leaves the arm off its start pose (the flow model's 20 s
-//!    tasks, 4–5 × their least; `docs/ilc.md`, "A learned θ can leave a
+//!    tasks, 2.8–5.3 × their least; `docs/ilc.md`, "A learned θ can leave a
 //!    joint stuck off its start pose"), so the markdown's table per n gives
 //!    the test MSE against both. [`oracle_cached`] keeps it in the output
 //!    folder (`oracle.json`) for the settings that made it.
@@ -361,7 +361,8 @@ pub struct OracleTask {
     /// The delay the chosen run's ILC used, s (on Affetto the skill's probe).
     pub delay_s: f64,
     /// Each run's best θ replayed [`ORACLE_REPLAYS`] times (mean), in run
-    /// order; the chosen run is the least. With one run, `[replayed]`.
+    /// order; the chosen run is the least. With one run, `[replayed]`, the
+    /// mean of [`ORACLE_FRESH_REPLAYS`].
     #[serde(default)]
     pub runs: Vec<f64>,
     /// The chosen run's index in `runs`.
@@ -486,7 +487,7 @@ pub fn oracle(
                 // A NaN replay (a rollout that diverged) is never the least.
                 if chosen
                     .as_ref()
-                    .is_none_or(|c| replayed.total_cmp(&c.1).is_lt())
+                    .is_none_or(|c| c.1.is_nan() || replayed < c.1)
                 {
                     chosen = Some((run, replayed, out.best_theta, out.delay.seconds));
                 }
@@ -615,7 +616,8 @@ pub fn run_with(
 }
 
 impl BootstrapResult {
-    /// The oracle's mean over the test set: its best θ replayed.
+    /// The oracle's mean over the test set: its chosen θ replayed
+    /// [`ORACLE_FRESH_REPLAYS`] times.
     #[must_use]
     pub fn oracle_mse(&self) -> f64 {
         mean(&self.oracle.iter().map(|o| o.replayed).collect::<Vec<_>>())
@@ -808,9 +810,18 @@ pub fn summary(result: &BootstrapResult) -> String {
     let _ = writeln!(s, "Zero feed-forward test MSE: {z:.4e} {unit}\n");
     let o = result.oracle_mse();
     let runs = result.oracle.first().map_or(0, |t| t.runs.len());
+    let how = if runs > 1 {
+        format!(
+            "{runs} runs of {ORACLE_MAX_ROLLOUTS} rollouts, each run's best θ replayed {ORACLE_REPLAYS} times, the lowest one's played {ORACLE_FRESH_REPLAYS} times afresh"
+        )
+    } else {
+        format!(
+            "1 run of {ORACLE_MAX_ROLLOUTS} rollouts, its best θ played {ORACLE_FRESH_REPLAYS} times"
+        )
+    };
     let _ = writeln!(
         s,
-        "Oracle (ILC alone from zero feed-forward on each test task, {runs} run(s) of {ORACLE_MAX_ROLLOUTS} rollouts, the best θ of the run that replays lowest in {ORACLE_REPLAYS} played {ORACLE_FRESH_REPLAYS} times afresh; mean): {o:.4e} {unit} = {:.4} × zero (the least MSE of the runs: {:.4e} {unit} = {:.4} × zero)\n",
+        "Oracle (ILC alone from zero feed-forward on each test task, {how}; mean): {o:.4e} {unit} = {:.4} × zero (the least MSE of the runs: {:.4e} {unit} = {:.4} × zero)\n",
         o / z,
         result.oracle_best_mse(),
         result.oracle_best_mse() / z
@@ -1012,7 +1023,8 @@ mod oracle_tests {
     /// Of several runs the oracle takes the one whose θ replays lowest and
     /// plays that θ afresh: a run whose replays were unlucky (here made 4 ×
     /// louder) is passed over, whichever it is, and its luck does not enter
-    /// the task's oracle. One run keeps its own replays; none is refused.
+    /// the task's oracle. One run: its θ replayed ORACLE_FRESH_REPLAYS times, no
+    /// choice; none is refused.
     #[test]
     fn the_oracle_takes_the_run_that_replays_lowest_and_replays_it_afresh() {
         let test = vec![Task(vec![0.5, 1.0])];
