@@ -115,12 +115,9 @@ impl MemoryArgs {
             seeds: self.seeds.clone(),
             reps: self.reps,
             samples: self.samples.unwrap_or(figure.samples),
-            law: format!("{:?}", law.unwrap_or((skill.spec)(0).ilc.law)),
+            law: format!("{:?}", law.unwrap_or(spec.ilc.law)),
             gain_scale: self.ilc_gain_scale,
-            gains: format!(
-                "{:?}",
-                (skill.spec)(0).ilc.gains.scaled(self.ilc_gain_scale)
-            ),
+            gains: format!("{:?}", spec.ilc.gains.scaled(self.ilc_gain_scale)),
             delay_method: spec.ilc.delay_method.to_string(),
         };
         // --align reads the probe only after the samples converged: refuse a
